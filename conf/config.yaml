@@ -1,0 +1,13 @@
+# vbi-run: one vehicle crossing one bridge at constant speed.
+defaults:
+  - bridge: thesis_25m
+  - vehicle: sprung_mass
+  - track: smooth
+  - solver: lagrange
+  - _self_
+
+speed_kmh: 100.0          # vehicle speed [km/h]
+
+hydra:
+  job:
+    chdir: false

@@ -1,0 +1,1 @@
+"""vbi: vehicle-bridge interaction dynamics."""
