@@ -23,7 +23,7 @@ from .system import System, assemble_system
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 VEHICLE_TYPES = ("moving_force", "sprung_mass", "rail_car_10dof", "generic")
 TRACK_TYPES = ("smooth", "psd")
-STEPS_PER_PERIOD = 20        # default dt = 1 / (STEPS_PER_PERIOD * f_max)
+STEPS_PER_PERIOD = 40        # default dt = 1 / (STEPS_PER_PERIOD * f_max)
 MIN_STEPS_PER_PERIOD = 5     # a user dt coarser than this cannot resolve the model
 MODAL_FACTOR = 3.0           # auto modal reduction keeps modes up to MODAL_FACTOR * f_max
 ELEMENTS_PER_HALF_WAVE = 4   # of the highest retained mode: f within ~0.03 % (see tests)
@@ -298,9 +298,9 @@ def build_system(cfg: DictConfig) -> System:
 
     The highest frequency that matters is ``f_max = max(EN 1990 cut-off, highest vehicle
     frequency, speed * omega_u / 2 pi of the irregularity band)``; it sets the default time step
-    ``1 / (20 f_max)``, the retained modes and the mesh.
+    ``1 / (40 f_max)``, the retained modes and the mesh.
     """
-    speed = number(cfg, "speed_kmh", gt=0, le=1000) / 3.6
+    speed = number(cfg, "speed_kmh", gt=0, le=1500) / 3.6
     method = choice(cfg, "solver.name", SOLVERS)
     beta = number(cfg, "solver.beta", gt=0, default=0.25)
     gamma = number(cfg, "solver.gamma", ge=0.5, default=0.5)

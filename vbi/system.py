@@ -29,7 +29,9 @@ class System:
     gamma: float
     geo: ContactGeometry
     static_loads: np.ndarray   # (n_w,) static wheel loads on smooth rigid ground [N]
-    u0: np.ndarray             # (n_v,) initial vehicle displacement (static equilibrium)
+    u_ref: np.ndarray          # (n_v,) static equilibrium on smooth rigid ground
+    load: np.ndarray           # (n_v,) gravity - K u_ref: the load of the equations about u_ref
+    u0: np.ndarray             # (n_v,) initial displacement, measured from u_ref
     v0: np.ndarray
     a0: np.ndarray
     t_exit: float              # time at which the last wheel leaves the bridge [s]
@@ -57,7 +59,7 @@ def assemble_system(bridge: BridgeModel, vehicle: Vehicle, profile, speed: float
     n_steps = int(np.ceil((t_exit + free_vibration) / dt - 1e-9))
     t = dt * np.arange(n_steps + 1)
     geo = geometry(bridge, profile, t, speed, vehicle.axle_offsets)
-    _, static_loads = vehicle.static_state(np.zeros(vehicle.n_wheels))
+    u_ref, static_loads = vehicle.static_state(np.zeros(vehicle.n_wheels))
     u0, _ = vehicle.static_state(geo.r[0, :, 0])
     v0 = np.zeros_like(u0)
     a0 = np.zeros_like(u0)
@@ -69,4 +71,9 @@ def assemble_system(bridge: BridgeModel, vehicle: Vehicle, profile, speed: float
         if up.size:
             rhs = vehicle.gravity[up] - vehicle.C[up] @ v0 - vehicle.K[up] @ u0 - vehicle.M[np.ix_(up, w)] @ a0[w]
             a0[up] = np.linalg.solve(vehicle.M[np.ix_(up, up)], rhs)
-    return System(bridge, vehicle, profile, speed, t, dt, beta, gamma, geo, static_loads, u0, v0, a0, t_exit)
+    # Solvers integrate the motion about the static state u_ref (the wheels of u_ref sit at 0, so
+    # the contact constraint is unchanged): the soft suspension's ~1 m static sag would otherwise
+    # cost digits in the Newmark history terms a0 M u at small time steps.
+    load = vehicle.gravity - vehicle.K @ u_ref if vehicle.n_dofs else np.zeros(0)
+    return System(bridge, vehicle, profile, speed, t, dt, beta, gamma, geo, static_loads, u_ref, load,
+                  u0 - u_ref, v0, a0, t_exit)

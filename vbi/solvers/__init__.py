@@ -42,6 +42,7 @@ def solve(system, method: str) -> Histories:
     if method not in table:
         raise ValueError(f"solver.name = {method!r}: must be one of {', '.join(SOLVERS)}")
     out = table[method](system)
+    out.u += system.u_ref        # solvers work about the static state
     if not (np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.u))):
         k = int(np.argmax(~np.all(np.isfinite(np.hstack([out.q, out.u])), axis=1)))
         raise FloatingPointError(

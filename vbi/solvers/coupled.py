@@ -107,6 +107,6 @@ def solve(system) -> Histories:
     n_u = system.n_up
     z0 = np.concatenate([system.u0[:n_u], np.zeros(br.n_q)])
     zd0 = np.concatenate([system.v0[:n_u], np.zeros(br.n_q)])
-    Q, Qdd, U, Udd, LAM, GAP = _loop(system.newmark, system.speed, veh.M, veh.C, veh.K, veh.gravity, n_u,
+    Q, Qdd, U, Udd, LAM, GAP = _loop(system.newmark, system.speed, veh.M, veh.C, veh.K, system.load, n_u,
                                      br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)

@@ -31,7 +31,7 @@ from . import Histories
 
 
 @njit(cache=True)
-def _loop(a, v, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
+def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
           u0, v0, acc0, qdd0, lam0):
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
@@ -66,7 +66,9 @@ def _loop(a, v, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N,
                              + v * v * r[k + 1, :, 2])
         U[k + 1] = u_new
         Q[k + 1] = q_new
-        LAM[k + 1] = lam
+        # report the contact force from the wheel equations with the projected kinematics: the
+        # multiplier itself carries the index-3 step-to-step noise of the trapezoidal rule
+        LAM[k + 1] = fv[wdofs] - (Mv[wdofs] @ Udd[k + 1] + Cv[wdofs] @ Ud[k + 1] + Kv[wdofs] @ u_new)
         GAP[k + 1] = u_new[wdofs] - W.T @ q_new - r[k + 1, :, 0]
     return Q, Qdd, U, Udd, LAM, GAP
 
@@ -81,10 +83,10 @@ def solve(system) -> Histories:
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(a[0] * br.M + a[1] * br.C + br.K)
-    lam0 = veh.gravity[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
+    lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
     W0 = np.array([br.W(x) if e >= 0 else np.zeros(br.n_q) for x, e in zip(geo.x[0], geo.elem[0])]).T
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
-    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kvinv, KvinvS, Av, w, veh.gravity, br.M, br.C, Kbinv,
+    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
                                      br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0,
                                      qdd0, lam0)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)

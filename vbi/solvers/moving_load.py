@@ -27,7 +27,7 @@ def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
     veh, geo = system.vehicle, system.geo
     uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.r, system.speed, Q, Qd, Qdd)
     n_u, n_t = system.n_up, system.t.size
-    M, C, K, f = veh.M, veh.C, veh.K, veh.gravity
+    M, C, K, f = veh.M, veh.C, veh.K, system.load
     u = slice(0, n_u)
     w = slice(n_u, veh.n_dofs)
     if n_u:

@@ -1,0 +1,101 @@
+"""FE beam: static deflection, frequencies vs analytic, Rayleigh damping, shape functions."""
+import numpy as np
+import pytest
+from conftest import EI, F1, L, MASS, P_SPRUNG
+
+import vbi
+from vbi.bridge import build_beam, hermite, make_bridge_model, rayleigh_coefficients
+from vbi.config import build_system
+
+
+def static_midspan(beam, x_load, P=1.0, x_out=None):
+    f = beam.free
+    F = P * beam.interpolation_vector(x_load)
+    u = np.zeros(F.size)
+    u[f] = np.linalg.solve(beam.K[np.ix_(f, f)], F[f])
+    return beam.interpolation_vector(x_load if x_out is None else x_out) @ u
+
+
+def test_static_midspan_deflection_simply_supported():
+    # Hermite elements are exact for point loads at nodes: PL^3/48EI = 2.20615 mm
+    beam = build_beam([L], EI, MASS, 10)
+    d = static_midspan(beam, L / 2, P_SPRUNG)
+    assert d == pytest.approx(P_SPRUNG * L**3 / (48 * EI), rel=1e-10)
+    assert d * 1e3 == pytest.approx(2.20615, abs=5e-6)
+
+
+def test_static_deflection_off_node_and_continuous():
+    # load between nodes, simply supported: Pab(L^2-a^2-b^2)/(6 L EI) at the load (a=7.3 m)
+    a = 7.3
+    b = L - a
+    beam = build_beam([L], EI, MASS, 20)
+    exact = a * b * (L**2 - a**2 - b**2) / (6 * L * EI)
+    # the cubic interpolation of the FE field between nodes is within 0.1 % here
+    assert static_midspan(beam, a) == pytest.approx(exact, rel=1e-3)
+    # two equal continuous spans, load at the middle of span 1: 23 P L^3 / (1536 EI)
+    two = build_beam([L, L], EI, MASS, 10)
+    assert static_midspan(two, L / 2) == pytest.approx(23 * L**3 / (1536 * EI), rel=1e-10)
+
+
+def test_frequencies_default_mesh_within_0p1_percent():
+    system = build_system(vbi.compose([]))
+    f = system.bridge.freqs[:3]
+    exact = F1 * np.arange(1, 4) ** 2
+    assert F1 == pytest.approx(4.77785, abs=1e-5)
+    np.testing.assert_allclose(f, exact, rtol=1e-3)
+    assert system.bridge.f_cut_en == pytest.approx(f[2])   # f3 = 43 Hz > 30 Hz > 1.5 f1
+
+
+def test_frequency_convergence_rate():
+    # Hermite-cubic consistent-mass eigenvalue error ~ h^4: halving h divides the error by ~16
+    exact = 9 * F1
+    err = [build_beam([L], EI, MASS, n).modes(3)[0][2] / exact - 1 for n in (8, 16)]
+    assert all(e > 0 for e in err)                 # consistent mass: upper bound
+    assert np.log2(err[0] / err[1]) == pytest.approx(4.0, abs=0.15)
+
+
+def test_continuous_two_span_frequencies():
+    # equal spans: mode 1 = simply supported span frequency; mode 2 = propped-cantilever
+    # frequency (beta L = 3.9266), i.e. f2 / f1 = (3.9266 / pi)^2
+    f, _ = build_beam([L, L], EI, MASS, 20).modes(2)
+    assert f[0] == pytest.approx(F1, rel=1e-4)
+    assert f[1] / f[0] == pytest.approx((3.926602 / np.pi) ** 2, rel=1e-4)
+
+
+def test_rayleigh_coefficients_and_modal_damping():
+    beam = build_beam([L], EI, MASS, 20)
+    br = make_bridge_model(beam, 0.03, None, L / 2)
+    w = 2 * np.pi * br.freqs[:2]
+    a0, a1 = br.rayleigh
+    assert a0 == pytest.approx(2 * 0.03 * w[0] * w[1] / (w[0] + w[1]), rel=1e-12)   # Eq. 2.9
+    assert a1 == pytest.approx(2 * 0.03 / (w[0] + w[1]), rel=1e-12)
+    phi = br.phi[beam.free][:, :3]
+    zeta = np.diag(phi.T @ br.C @ phi) / (2 * 2 * np.pi * br.freqs[:3])
+    np.testing.assert_allclose(zeta[:2], 0.03, rtol=1e-9)
+    assert zeta[2] > 0.03      # Rayleigh over-damps higher modes
+    # different ratios on two modes (Eq. 2.8): zeta(w) = a0 / (2 w) + a1 w / 2 hits both
+    b0, b1 = rayleigh_coefficients(0.02, 0.05, 10.0, 40.0)
+    assert b0 / 20 + b1 * 5 == pytest.approx(0.02, rel=1e-12)
+    assert b0 / 80 + b1 * 20 == pytest.approx(0.05, rel=1e-12)
+
+
+def test_hermite_shape_functions():
+    xi = np.linspace(0, 1, 11)
+    N = hermite(xi, 2.0)
+    np.testing.assert_allclose(N[:, 0, 0] + N[:, 0, 2], 1.0)          # rigid translation
+    # rigid rotation w = x: DOFs (0, 1, h, 1) interpolate exactly
+    np.testing.assert_allclose(N[:, 0, 1] + 2.0 * N[:, 0, 2] + N[:, 0, 3], 2.0 * xi, atol=1e-12)
+    eps = 1e-6
+    d = (hermite(xi + eps, 2.0)[:, 0] - hermite(xi - eps, 2.0)[:, 0]) / (2 * eps) / 2.0
+    np.testing.assert_allclose(d, N[:, 1], atol=1e-7)
+    d2 = (hermite(xi + eps, 2.0)[:, 1] - hermite(xi - eps, 2.0)[:, 1]) / (2 * eps) / 2.0
+    np.testing.assert_allclose(d2, N[:, 2], atol=1e-6)
+
+
+def test_modal_model_is_mass_normalised():
+    beam = build_beam([L], EI, MASS, 20)
+    br = make_bridge_model(beam, 0.0, 5, L / 2)
+    np.testing.assert_allclose(br.T.T @ beam.M @ br.T, np.eye(5), atol=1e-10)
+    np.testing.assert_allclose(np.diag(br.K), (2 * np.pi * br.freqs[:5]) ** 2, rtol=1e-10)
+    # mode 1 at midspan: sqrt(2 / (m L)) for the mass-normalised sine
+    assert abs(br.w_out[0]) == pytest.approx(np.sqrt(2 / (MASS * L)), rel=1e-4)
