@@ -41,12 +41,17 @@ def solve(system, method: str) -> Histories:
              "moving_load": moving_load.solve}
     if method not in table:
         raise ValueError(f"solver.name = {method!r}: must be one of {', '.join(SOLVERS)}")
-    out = table[method](system)
+    hint = "check the time step solver.dt and the model parameters"
+    try:
+        out = table[method](system)
+    except np.linalg.LinAlgError as exc:   # the compiled loops' solves refuse inf/nan
+        raise FloatingPointError(f"solver {method!r}: the state became non-finite during the run "
+                                 f"(a linear solve met inf/nan: {exc}); {hint}") from None
     out.u += system.u_ref        # solvers work about the static state
     if not (np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.u))):
         k = int(np.argmax(~np.all(np.isfinite(np.hstack([out.q, out.u])), axis=1)))
         raise FloatingPointError(
             f"solver {method!r}: the state became non-finite at t = {system.t[k]:.6g} s "
-            "(check the time step solver.dt and the model parameters)"
+            f"({hint})"
         )
     return out

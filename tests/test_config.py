@@ -1,0 +1,99 @@
+"""Bad input stops with one clear message naming the key; the CLI writes result.nc."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import vbi
+from vbi.config import ConfigError
+
+BAD = [
+    (["vehicle.body_mass=-1"], "vehicle.body_mass"),
+    (["vehicle.stiffness=0"], "vehicle.stiffness"),
+    (["vehicle=rail_car_10dof", "vehicle.primary_stiffness=-5"], "vehicle.primary_stiffness"),
+    (["vehicle=rail_car_10dof", "vehicle.wheel_mass=0"], "vehicle.wheel_mass"),
+    (["bridge.spans=[-25]"], "bridge.spans"),
+    (["bridge.spans=[25,0]"], "bridge.spans[1]"),
+    (["bridge.mass_per_length=0"], "bridge.mass_per_length"),
+    (["bridge.damping_ratio=1.5"], "bridge.damping_ratio"),
+    (["bridge.modes=0"], "bridge.modes"),
+    (["speed_kmh=0"], "speed_kmh"),
+    (["speed_kmh=-100"], "speed_kmh"),
+    (["solver.dt=0.05"], "solver.dt"),
+    (["solver.name=euler"], "solver.name"),
+    (["solver.beta=0.1"], "solver.beta"),
+    (["track=class4", "track.irregularity_class=7"], "track.irregularity_class"),
+    (["track=class4", "track.irregularity_class=4.5"], "track.irregularity_class"),
+    (["vehicle=generic", "vehicle.contact_dofs=[]"], "vehicle.contact_dofs"),
+    (["vehicle=generic", "vehicle.mass=[[1,0],[0,-1]]"], "vehicle.mass"),
+    (["vehicle=moving_force", "vehicle.force=-1"], "vehicle.force"),
+    (["vehicle.type=bicycle"], "vehicle.type"),
+]
+
+
+@pytest.mark.parametrize("overrides,key", BAD)
+def test_bad_input_names_the_key(overrides, key):
+    with pytest.raises(ConfigError) as exc:
+        vbi.simulate(vbi.compose(overrides))
+    assert key in str(exc.value)
+    assert "must" in str(exc.value)
+
+
+def test_unknown_preset_lists_available():
+    with pytest.raises(ConfigError) as exc:
+        vbi.compose(["bridge=golden_gate"])
+    assert "golden_gate" in str(exc.value) and "thesis_25m" in str(exc.value)
+
+
+def test_time_step_message_gives_the_limit():
+    with pytest.raises(ConfigError, match=r"solver.dt = 0.05: cannot resolve the model; must be <= 0.004649 s"):
+        vbi.simulate(vbi.compose(["solver.dt=0.05"]))
+
+
+def test_non_finite_state_stops_with_clear_error():
+    # a generic vehicle with strongly negative damping is unstable: its state overflows
+    with pytest.raises(FloatingPointError, match="the state became non-finite"):
+        vbi.simulate(vbi.compose(["vehicle=generic", "vehicle.damping=[[-5e6,5e6],[5e6,-5e6]]"]))
+
+
+def test_dataset_contract(run):
+    ds = run("vehicle=rail_car_10dof", "speed_kmh=200")
+    for name, var in {**ds.data_vars, **ds.coords}.items():
+        assert var.attrs.get("units"), name
+        assert var.attrs.get("long_name"), name
+    for name in ("peak_midspan_displacement", "peak_midspan_acceleration", "peak_body_acceleration", "daf",
+                 "mass_ratio", "stiffness_ratio", "impedance_ratio", "frequency_ratio",
+                 "primary_damping_ratio", "wheel_mass_ratio", "speed_parameter"):
+        assert ds[name].ndim == 0, name
+    assert ds.contact_force.dims == ("time", "wheel") and ds.sizes["wheel"] == 4
+    assert ds.sizes["dof"] == 10 and "sign_convention" in ds.attrs
+    assert "rail_car_10dof" in ds.attrs["config"]
+    # EN cut-off filtering removes only high modes: filtered peak <= unfiltered
+    assert float(ds.peak_midspan_acceleration) <= float(ds.peak_midspan_acceleration_unfiltered)
+
+
+def test_vbi_run_writes_result_nc(tmp_path):
+    exe = Path(sys.executable).parent / "vbi-run"
+    out = tmp_path / "x"
+    res = subprocess.run([str(exe), "vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange",
+                          f"hydra.run.dir={out}"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "peak_midspan_displacement" in res.stdout
+    ds = xr.open_dataset(out / "result.nc", engine="h5netcdf")
+    same = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange"]))
+    np.testing.assert_array_equal(ds.midspan_displacement.values, same.midspan_displacement.values)
+    assert ds.midspan_displacement.attrs["units"] == "m"
+
+
+def test_vbi_run_bad_input_exits_cleanly(tmp_path):
+    exe = Path(sys.executable).parent / "vbi-run"
+    res = subprocess.run([str(exe), "vehicle.body_mass=-3", f"hydra.run.dir={tmp_path / 'y'}"],
+                         capture_output=True, text=True, timeout=300, env={**os.environ, "HYDRA_FULL_ERROR": "0"})
+    assert res.returncode == 2
+    assert "vehicle.body_mass = -3" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not (tmp_path / "y" / "result.nc").exists()
