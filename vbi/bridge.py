@@ -264,9 +264,10 @@ class BridgeModel:
             return np.zeros(self.n_q)
         return N[0, derivative] @ self.B[e[0]]
 
-    def static_deflection(self, x_loads: np.ndarray, loads: np.ndarray) -> np.ndarray:
-        """Static deflection at ``x_out`` for loads at positions ``x_loads`` (..., n_w), full FE."""
-        e, N = self.contact_tables(x_loads)
+    def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray) -> np.ndarray:
+        """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` with Hermite
+        values ``N`` (as from :meth:`contact_tables`), shape (..., n_w)."""
+        e = elem
         il = self.influence[self.beam.element_dofs[np.maximum(e, 0)]]  # (..., n_w, 4)
         vals = np.einsum("...j,...j->...", N[..., 0, :], il)
         return np.sum(np.where(e >= 0, vals, 0.0) * loads, axis=-1)

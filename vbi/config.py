@@ -62,11 +62,16 @@ def available_presets() -> dict[str, list[str]]:
 
 
 # ----------------------------------------------------------------------------------- checks
-def _get(cfg: DictConfig, key: str, default: Any = None) -> Any:
-    val = OmegaConf.select(cfg, key, default=default)
-    if isinstance(val, (DictConfig, ListConfig)):
-        val = OmegaConf.to_container(val)
-    return val
+def _get(cfg: DictConfig | dict, key: str, default: Any = None) -> Any:
+    """Value at a dotted key of a config (plain dicts are walked directly: much faster)."""
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)
+    node: Any = cfg
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return default
+        node = node[part]
+    return default if node is None and default is not None else node
 
 
 def check_number(name: str, val: Any, *, gt: float | None = None, ge: float | None = None,
@@ -293,13 +298,15 @@ def vehicle_max_frequency(veh: vehicles.Vehicle) -> float:
     return float(np.sqrt(max(w2.max(), 0.0)) / (2 * np.pi))
 
 
-def build_system(cfg: DictConfig) -> System:
+def build_system(cfg: DictConfig | dict) -> System:
     """Validate a composed configuration and build the interaction system.
 
     The highest frequency that matters is ``f_max = max(EN 1990 cut-off, highest vehicle
     frequency, speed * omega_u / 2 pi of the irregularity band)``; it sets the default time step
     ``1 / (40 f_max)``, the retained modes and the mesh.
     """
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)   # plain dict: fast lookups below
     speed = number(cfg, "speed_kmh", gt=0, le=1500) / 3.6
     method = choice(cfg, "solver.name", SOLVERS)
     beta = number(cfg, "solver.beta", gt=0, default=0.25)

@@ -1,6 +1,8 @@
 """One run, top to bottom: configuration -> system -> solver -> dataset."""
 from __future__ import annotations
 
+import json
+
 import xarray as xr
 from omegaconf import DictConfig, OmegaConf
 
@@ -22,11 +24,12 @@ def simulate(cfg: DictConfig) -> xr.Dataset:
     vbi.ConfigError : for an invalid configuration (the message names the key).
     FloatingPointError : if the state becomes non-finite.
     """
-    system = build_system(cfg)
-    method = cfg.solver.name
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+    system = build_system(plain)
+    method = plain["solver"]["name"]
     hist = solve(system, method)
     return to_dataset(system, hist, {
         "solver": method,
-        "config": OmegaConf.to_yaml(cfg),
+        "config": json.dumps(plain),       # the resolved configuration (JSON: cheap to write)
         "vbi_version": __version__,
     })

@@ -26,8 +26,57 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import advance, effective_rhs
 from . import Histories
+
+
+@njit(cache=True, inline="always")
+def _history(a, M, C, u, v, acc, h, c, out):
+    """out = M (a0 u + a2 v + a3 acc) + C (a1 u + a4 v + a5 acc), no allocation."""
+    n = u.size
+    for j in range(n):
+        h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
+        c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += M[i, j] * h[j] + C[i, j] * c[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _matvec(A, x, out):
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _cholesky_solve(A, b, x):
+    """Solve the small SPD interface system in place (A is overwritten by its factor)."""
+    n = b.size
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        d = np.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * x[k]
+        x[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * x[k]
+        x[i] = s / A[i, i]
 
 
 @njit(cache=True)
@@ -48,28 +97,76 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     W = np.zeros((n_q, n_w))
     W1 = np.zeros((n_q, n_w))
     W2 = np.zeros((n_q, n_w))
+    Y = np.zeros((n_q, n_w))
+    A = np.zeros((n_w, n_w))
+    rhs = np.zeros(n_w)
+    lam = np.zeros(n_w)
+    hv, cv, Fv, uvt = np.zeros(n_v), np.zeros(n_v), np.zeros(n_v), np.zeros(n_v)
+    hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
     for k in range(n_t - 1):
-        uv_t = Kvinv @ (fv + effective_rhs(a, Mv, Cv, U[k], Ud[k], Udd[k]))
-        q_t = Kbinv @ effective_rhs(a, Mb, Cb, Q[k], Qd[k], Qdd[k])
+        # uncoupled predictions with the constant inverted effective matrices
+        _history(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
+        for i in range(n_v):
+            Fv[i] += fv[i]
+        _matvec(Kvinv, Fv, uvt)
+        _history(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+        _matvec(Kbinv, Fb, qt)
         fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
-        Y = Kbinv @ W
-        A = Av + W.T @ Y
-        rhs = uv_t[wdofs] - W.T @ q_t - r[k + 1, :, 0]
-        lam = np.linalg.solve(A, rhs)
-        u_new = uv_t - KvinvS @ lam
-        q_new = q_t + Y @ lam
-        Ud[k + 1], Udd[k + 1] = advance(a, u_new, U[k], Ud[k], Udd[k])
-        Qd[k + 1], Qdd[k + 1] = advance(a, q_new, Q[k], Qd[k], Qdd[k])
-        # project the wheel velocity and acceleration onto the constraint (see module docstring)
-        Ud[k + 1, wdofs] = W.T @ Qd[k + 1] + v * (W1.T @ q_new) + v * r[k + 1, :, 1]
-        Udd[k + 1, wdofs] = (W.T @ Qdd[k + 1] + 2 * v * (W1.T @ Qd[k + 1]) + v * v * (W2.T @ q_new)
-                             + v * v * r[k + 1, :, 2])
-        U[k + 1] = u_new
-        Q[k + 1] = q_new
-        # report the contact force from the wheel equations with the projected kinematics: the
-        # multiplier itself carries the index-3 step-to-step noise of the trapezoidal rule
-        LAM[k + 1] = fv[wdofs] - (Mv[wdofs] @ Udd[k + 1] + Cv[wdofs] @ Ud[k + 1] + Kv[wdofs] @ u_new)
-        GAP[k + 1] = u_new[wdofs] - W.T @ q_new - r[k + 1, :, 0]
+        for i in range(n_q):
+            for m in range(n_w):
+                s = 0.0
+                for j in range(n_q):
+                    s += Kbinv[i, j] * W[j, m]
+                Y[i, m] = s
+        # interface system for the contact forces
+        for m in range(n_w):
+            s = uvt[wdofs[m]] - r[k + 1, m, 0]
+            for j in range(n_q):
+                s -= W[j, m] * qt[j]
+            rhs[m] = s
+            for l in range(n_w):
+                s = Av[m, l]
+                for j in range(n_q):
+                    s += W[j, m] * Y[j, l]
+                A[m, l] = s
+        _cholesky_solve(A, rhs, lam)
+        u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
+        q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
+        for i in range(n_v):
+            s = uvt[i]
+            for m in range(n_w):
+                s -= KvinvS[i, m] * lam[m]
+            u1[i] = s
+            udd1[i] = a[0] * (s - U[k, i]) - a[2] * Ud[k, i] - a[3] * Udd[k, i]
+            ud1[i] = Ud[k, i] + a[6] * Udd[k, i] + a[7] * udd1[i]
+        for i in range(n_q):
+            s = qt[i]
+            for m in range(n_w):
+                s += Y[i, m] * lam[m]
+            q1[i] = s
+            qdd1[i] = a[0] * (s - Q[k, i]) - a[2] * Qd[k, i] - a[3] * Qdd[k, i]
+            qd1[i] = Qd[k, i] + a[6] * Qdd[k, i] + a[7] * qdd1[i]
+        for m in range(n_w):
+            # project the wheel velocity and acceleration onto the constraint (module docstring)
+            w0 = 0.0
+            wv = 0.0
+            wa = 0.0
+            for j in range(n_q):
+                w0 += W[j, m] * q1[j]
+                wv += W[j, m] * qd1[j] + v * W1[j, m] * q1[j]
+                wa += W[j, m] * qdd1[j] + 2 * v * W1[j, m] * qd1[j] + v * v * W2[j, m] * q1[j]
+            d = wdofs[m]
+            ud1[d] = wv + v * r[k + 1, m, 1]
+            udd1[d] = wa + v * v * r[k + 1, m, 2]
+            GAP[k + 1, m] = u1[d] - w0 - r[k + 1, m, 0]
+        # contact force from the wheel equations with the projected kinematics: the multiplier
+        # itself carries the index-3 step-to-step noise of the trapezoidal rule
+        for m in range(n_w):
+            d = wdofs[m]
+            s = fv[d]
+            for j in range(n_v):
+                s -= Mv[d, j] * udd1[j] + Cv[d, j] * ud1[j] + Kv[d, j] * u1[j]
+            LAM[k + 1, m] = s
     return Q, Qdd, U, Udd, LAM, GAP
 
 
@@ -84,7 +181,7 @@ def solve(system) -> Histories:
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(a[0] * br.M + a[1] * br.C + br.K)
     lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
-    W0 = np.array([br.W(x) if e >= 0 else np.zeros(br.n_q) for x, e in zip(geo.x[0], geo.elem[0])]).T
+    W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
     Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
                                      br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0,
