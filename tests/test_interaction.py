@@ -187,3 +187,18 @@ def test_dimensionless_groups(rail):
     assert float(ds.impedance_ratio) == pytest.approx(4 * 7.5e3 / (gm * w1), rel=1e-3)
     assert float(ds.speed_parameter) == pytest.approx(200 / 3.6 / (w1 * L), rel=1e-3)
     assert float(ds.wheel_mass_ratio) == pytest.approx(4 * 1583 / gm, rel=1e-4)
+
+
+def test_embs_exact_for_a_soft_suspension(run):
+    # With a (nearly) zero suspension stiffness and no damping the upper part only transmits its
+    # weight, and the exact bridge equation is the one EMBS solves (moving wheel mass + static
+    # load): EMBS must then reproduce the coupled solution, which checks every EMBS term.
+    soft = ("vehicle=generic", "vehicle.mass=[[5750,0],[0,2000]]", "vehicle.stiffness=[[1,-1],[-1,1]]",
+            "speed_kmh=250")
+    c = run(*soft, "solver=coupled")
+    e = run(*soft, "solver=embs")
+    m = run(*soft, "solver=moving_load")
+    assert float(e.peak_midspan_displacement) == pytest.approx(float(c.peak_midspan_displacement), rel=2e-4)
+    assert float(e.peak_midspan_acceleration) == pytest.approx(float(c.peak_midspan_acceleration), rel=2e-3)
+    # ...while ignoring the 2 t wheel mass (moving load) is visibly different
+    assert abs(float(m.peak_midspan_displacement / c.peak_midspan_displacement) - 1) > 2e-3
