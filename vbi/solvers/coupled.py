@@ -26,19 +26,26 @@ from . import Histories
 
 
 @njit(cache=True)
-def _matrices(v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, W, W1, W2, rk):
-    n_v = Mv.shape[0]
+def _blocks(A, n_u):
+    """Contiguous upper/wheel partitions of a vehicle matrix (split once, not per step)."""
+    return (np.ascontiguousarray(A[:n_u, :n_u]), np.ascontiguousarray(A[:n_u, n_u:]),
+            np.ascontiguousarray(A[n_u:, :n_u]), np.ascontiguousarray(A[n_u:, n_u:]))
+
+
+@njit(cache=True)
+def _matrices(v, Mblk, Cblk, Kblk, fv, n_u, Mb, Cb, Kb, W, W1, W2, rk):
     n_q = Mb.shape[0]
     n = n_u + n_q
-    Muu, Muw, Mwu, Mww = Mv[:n_u, :n_u], Mv[:n_u, n_u:], Mv[n_u:, :n_u], Mv[n_u:, n_u:]
-    Cuu, Cuw, Cwu, Cww = Cv[:n_u, :n_u], Cv[:n_u, n_u:], Cv[n_u:, :n_u], Cv[n_u:, n_u:]
-    Kuu, Kuw, Kwu, Kww = Kv[:n_u, :n_u], Kv[:n_u, n_u:], Kv[n_u:, :n_u], Kv[n_u:, n_u:]
+    Muu, Muw, Mwu, Mww = Mblk
+    Cuu, Cuw, Cwu, Cww = Cblk
+    Kuu, Kuw, Kwu, Kww = Kblk
     WT, W1T, W2T = W.T.copy(), W1.T.copy(), W2.T.copy()
     M = np.zeros((n, n))
     C = np.zeros((n, n))
     K = np.zeros((n, n))
     F = np.zeros(n)
     r0, r1, r2 = rk[:, 0].copy(), rk[:, 1].copy(), rk[:, 2].copy()
+    fu, fw = fv[:n_u].copy(), fv[n_u:].copy()
     M[:n_u, :n_u] = Muu
     C[:n_u, :n_u] = Cuu
     K[:n_u, :n_u] = Kuu
@@ -51,8 +58,8 @@ def _matrices(v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, W, W1, W2, rk):
     M[n_u:, n_u:] = Mb + W @ (Mww @ WT)
     C[n_u:, n_u:] = Cb + W @ (Cww @ WT) + 2 * v * (W @ (Mww @ W1T))
     K[n_u:, n_u:] = Kb + W @ (Kww @ WT) + v * (W @ (Cww @ W1T)) + v * v * (W @ (Mww @ W2T))
-    F[:n_u] = fv[:n_u] - v * v * (Muw @ r2) - v * (Cuw @ r1) - Kuw @ r0
-    F[n_u:] = W @ (fv[n_u:] - v * v * (Mww @ r2) - v * (Cww @ r1) - Kww @ r0)
+    F[:n_u] = fu - v * v * (Muw @ r2) - v * (Cuw @ r1) - Kuw @ r0
+    F[n_u:] = W @ (fw - v * v * (Mww @ r2) - v * (Cww @ r1) - Kww @ r0)
     return M, C, K, F
 
 
@@ -73,9 +80,11 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     W1 = np.zeros((n_q, n_w))
     W2 = np.zeros((n_q, n_w))
     Z[0], Zd[0] = z0, zd0
+    Mblk, Cblk, Kblk = _blocks(Mv, n_u), _blocks(Cv, n_u), _blocks(Kv, n_u)
+    Mw, Cw, Kw = np.ascontiguousarray(Mv[n_u:]), np.ascontiguousarray(Cv[n_u:]), np.ascontiguousarray(Kv[n_u:])
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        M, C, K, F = _matrices(v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, W, W1, W2, r[k])
+        M, C, K, F = _matrices(v, Mblk, Cblk, Kblk, fv, n_u, Mb, Cb, Kb, W, W1, W2, r[k])
         if k == 0:
             Zdd[0] = np.linalg.solve(M, F - C @ Zd[0] - K @ Z[0])
         else:
@@ -85,7 +94,7 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
             z_new = np.linalg.solve(Keff, rhs)
             Zd[k], Zdd[k] = advance(a, z_new, Z[k - 1], Zd[k - 1], Zdd[k - 1])
             Z[k] = z_new
-        q, qd, qdd = Z[k, n_u:], Zd[k, n_u:], Zdd[k, n_u:]
+        q, qd, qdd = Z[k, n_u:].copy(), Zd[k, n_u:].copy(), Zdd[k, n_u:].copy()
         uw = W.T @ q + r[k, :, 0]
         vw = W.T @ qd + v * (W1.T @ q) + v * r[k, :, 1]
         aw = W.T @ qdd + 2 * v * (W1.T @ qd) + v * v * (W2.T @ q) + v * v * r[k, :, 2]
@@ -96,7 +105,7 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
         ud = np.empty(n_v)
         ud[:n_u] = Zd[k, :n_u]
         ud[n_u:] = vw
-        LAM[k] = fv[n_u:] - (Mv[n_u:] @ Udd[k] + Cv[n_u:] @ ud + Kv[n_u:] @ U[k])
+        LAM[k] = fv[n_u:] - (Mw @ Udd[k] + Cw @ ud + Kw @ U[k])
         GAP[k] = uw - W.T @ q - r[k, :, 0]
     return Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, GAP
 

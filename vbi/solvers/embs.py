@@ -47,7 +47,9 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
         CE = WGa @ (Dw @ WT) + 2 * v * (WGa @ W1.T) - WGa @ (WT @ MbinvC)
         KE = v * (WGa @ (Dw @ W1.T)) + v * v * (WGa @ W2.T) - WGa @ (WT @ MbinvK)
         Fs = W @ P
-        F = Fs - WGa @ (WT @ (Mbinv @ Fs)) - WGa @ (v * (Dw @ r[k, :, 1]) + v * v * r[k, :, 2])
+        rk1 = r[k, :, 1].copy()
+        rk2 = r[k, :, 2].copy()
+        F = Fs - WGa @ (WT @ (Mbinv @ Fs)) - WGa @ (v * (Dw @ rk1) + v * v * rk2)
         C = Cb + CE
         K = Kb + KE
         if k == 0:
