@@ -257,13 +257,6 @@ class BridgeModel:
         N[~on] = 0.0
         return np.where(on, e, -1).astype(np.int64), N
 
-    def W(self, x: float, derivative: int = 0) -> np.ndarray:
-        """``W^b(x)`` (or its x-derivative) as a vector in q-space; zero off the bridge."""
-        e, N = self.contact_tables(np.array([x]))
-        if e[0] < 0:
-            return np.zeros(self.n_q)
-        return N[0, derivative] @ self.B[e[0]]
-
     def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray) -> np.ndarray:
         """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` with Hermite
         values ``N`` (as from :meth:`contact_tables`), shape (..., n_w)."""

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, ListConfig, OmegaConf
+import scipy.linalg as sla
+from omegaconf import DictConfig, OmegaConf
 
 from . import track as track_mod
 from . import vehicles
@@ -293,7 +294,6 @@ def vehicle_max_frequency(veh: vehicles.Vehicle) -> float:
     up = veh.upper_dofs
     if veh.n_dofs == 0 or up.size == 0:
         return 0.0
-    import scipy.linalg as sla
     w2 = sla.eigh(veh.K[np.ix_(up, up)], veh.M[np.ix_(up, up)], eigvals_only=True)
     return float(np.sqrt(max(w2.max(), 0.0)) / (2 * np.pi))
 

@@ -52,7 +52,6 @@ def solve(system) -> Histories:
     if system.vehicle.n_dofs == 0:
         n_t = system.t.size
         lam = np.broadcast_to(system.static_loads, (n_t, system.vehicle.n_wheels)).copy()
-        on = system.geo.elem >= 0
-        return Histories(Q, Qdd, np.zeros((n_t, 0)), np.zeros((n_t, 0)), lam, np.where(on, 0.0, 0.0))
+        return Histories(Q, Qdd, np.zeros((n_t, 0)), np.zeros((n_t, 0)), lam, np.zeros_like(lam))
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
