@@ -260,10 +260,9 @@ class BridgeModel:
     def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray) -> np.ndarray:
         """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` with Hermite
         values ``N`` (as from :meth:`contact_tables`), shape (..., n_w)."""
-        e = elem
-        il = self.influence[self.beam.element_dofs[np.maximum(e, 0)]]  # (..., n_w, 4)
+        il = self.influence[self.beam.element_dofs[np.maximum(elem, 0)]]  # (..., n_w, 4)
         vals = np.einsum("...j,...j->...", N[..., 0, :], il)
-        return np.sum(np.where(e >= 0, vals, 0.0) * loads, axis=-1)
+        return np.sum(np.where(elem >= 0, vals, 0.0) * loads, axis=-1)
 
 
 def en1990_cutoff(freqs: np.ndarray) -> float:

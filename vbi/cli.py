@@ -6,7 +6,7 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from .config import CONF_DIR, ConfigError
 
@@ -36,7 +36,6 @@ def _run(cfg: DictConfig) -> None:
     from .simulate import simulate
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    cfg = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
     try:
         ds = simulate(cfg)
     except (ConfigError, FloatingPointError) as exc:

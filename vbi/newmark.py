@@ -27,6 +27,12 @@ def coefficients(dt: float, beta: float = 0.25, gamma: float = 0.5) -> np.ndarra
 
 
 @njit(cache=True)
+def effective_matrix(a, M, C, K):
+    """``K_eff = a0 M + a1 C + K`` (Eq. B.8)."""
+    return a[0] * M + a[1] * C + K
+
+
+@njit(cache=True)
 def effective_rhs(a, M, C, u, v, acc):
     """``M (a0 u + a2 v + a3 acc) + C (a1 u + a4 v + a5 acc)``, the history part of P_eff (B.8)."""
     return M @ (a[0] * u + a[2] * v + a[3] * acc) + C @ (a[1] * u + a[4] * v + a[5] * acc)
@@ -38,6 +44,29 @@ def advance(a, u_new, u, v, acc):
     acc_new = a[0] * (u_new - u) - a[2] * v - a[3] * acc
     v_new = v + a[6] * acc + a[7] * acc_new
     return v_new, acc_new
+
+
+@njit(cache=True, inline="always")
+def effective_rhs_into(a, M, C, u, v, acc, h, c, out):
+    """:func:`effective_rhs` written into ``out`` without allocation (``h``, ``c``: work arrays);
+    for hot loops on small systems."""
+    n = u.size
+    for j in range(n):
+        h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
+        c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += M[i, j] * h[j] + C[i, j] * c[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def advance_into(a, u_new, u, v, acc, v_out, acc_out):
+    """:func:`advance` written into ``v_out``, ``acc_out`` without allocation."""
+    for i in range(u.size):
+        acc_out[i] = a[0] * (u_new[i] - u[i]) - a[2] * v[i] - a[3] * acc[i]
+        v_out[i] = v[i] + a[6] * acc[i] + a[7] * acc_out[i]
 
 
 @njit(cache=True)
@@ -74,5 +103,5 @@ def integrate_linear(M: np.ndarray, C: np.ndarray, K: np.ndarray, F: np.ndarray,
     u0 = np.asarray(u0, dtype=float)
     v0 = np.asarray(v0, dtype=float)
     acc0 = np.linalg.solve(M, F[0] - C @ v0 - K @ u0)
-    Kinv = np.linalg.inv(a[0] * M + a[1] * C + K)  # constant: factorised once for the whole run
+    Kinv = np.linalg.inv(effective_matrix(a, M, C, K))  # constant: factorised once for the whole run
     return _linear_loop(a, M, C, Kinv, F, u0, v0, acc0)

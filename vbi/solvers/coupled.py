@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import advance
+from ..newmark import advance, effective_matrix, effective_rhs
 from . import Histories
 
 
@@ -88,9 +88,8 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
         if k == 0:
             Zdd[0] = np.linalg.solve(M, F - C @ Zd[0] - K @ Z[0])
         else:
-            Keff = a[0] * M + a[1] * C + K
-            rhs = F + M @ (a[0] * Z[k - 1] + a[2] * Zd[k - 1] + a[3] * Zdd[k - 1]) \
-                + C @ (a[1] * Z[k - 1] + a[4] * Zd[k - 1] + a[5] * Zdd[k - 1])
+            Keff = effective_matrix(a, M, C, K)
+            rhs = F + effective_rhs(a, M, C, Z[k - 1], Zd[k - 1], Zdd[k - 1])
             z_new = np.linalg.solve(Keff, rhs)
             Zd[k], Zdd[k] = advance(a, z_new, Z[k - 1], Zd[k - 1], Zdd[k - 1])
             Z[k] = z_new

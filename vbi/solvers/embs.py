@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import advance
+from ..newmark import advance, effective_matrix, effective_rhs
 from . import Histories
 from .moving_load import driven_vehicle
 
@@ -55,9 +55,8 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
         if k == 0:
             Qdd[0] = np.linalg.solve(Mb, F)
         else:
-            Keff = a[0] * Mb + a[1] * C + K
-            rhs = F + Mb @ (a[0] * Q[k - 1] + a[2] * Qd[k - 1] + a[3] * Qdd[k - 1]) \
-                + C @ (a[1] * Q[k - 1] + a[4] * Qd[k - 1] + a[5] * Qdd[k - 1])
+            Keff = effective_matrix(a, Mb, C, K)
+            rhs = F + effective_rhs(a, Mb, C, Q[k - 1], Qd[k - 1], Qdd[k - 1])
             q_new = np.linalg.solve(Keff, rhs)
             Qd[k], Qdd[k] = advance(a, q_new, Q[k - 1], Qd[k - 1], Qdd[k - 1])
             Q[k] = q_new

@@ -26,21 +26,8 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
+from ..newmark import advance_into, effective_matrix, effective_rhs_into
 from . import Histories
-
-
-@njit(cache=True, inline="always")
-def _history(a, M, C, u, v, acc, h, c, out):
-    """out = M (a0 u + a2 v + a3 acc) + C (a1 u + a4 v + a5 acc), no allocation."""
-    n = u.size
-    for j in range(n):
-        h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
-        c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += M[i, j] * h[j] + C[i, j] * c[j]
-        out[i] = s
 
 
 @njit(cache=True, inline="always")
@@ -105,11 +92,11 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
-        _history(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
+        effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
         for i in range(n_v):
             Fv[i] += fv[i]
         _matvec(Kvinv, Fv, uvt)
-        _history(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+        effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
         _matvec(Kbinv, Fb, qt)
         fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
         for i in range(n_q):
@@ -137,15 +124,13 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
             for m in range(n_w):
                 s -= KvinvS[i, m] * lam[m]
             u1[i] = s
-            udd1[i] = a[0] * (s - U[k, i]) - a[2] * Ud[k, i] - a[3] * Udd[k, i]
-            ud1[i] = Ud[k, i] + a[6] * Udd[k, i] + a[7] * udd1[i]
+        advance_into(a, u1, U[k], Ud[k], Udd[k], ud1, udd1)
         for i in range(n_q):
             s = qt[i]
             for m in range(n_w):
                 s += Y[i, m] * lam[m]
             q1[i] = s
-            qdd1[i] = a[0] * (s - Q[k, i]) - a[2] * Qd[k, i] - a[3] * Qdd[k, i]
-            qd1[i] = Qd[k, i] + a[6] * Qdd[k, i] + a[7] * qdd1[i]
+        advance_into(a, q1, Q[k], Qd[k], Qdd[k], qd1, qdd1)
         for m in range(n_w):
             # project the wheel velocity and acceleration onto the constraint (module docstring)
             w0 = 0.0
@@ -176,10 +161,10 @@ def solve(system) -> Histories:
     veh, br, geo = system.vehicle, system.bridge, system.geo
     Mv, Cv, Kv = veh.M, veh.C, veh.K
     w = veh.contact_dofs
-    Kvinv = np.linalg.inv(a[0] * Mv + a[1] * Cv + Kv)
+    Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
-    Kbinv = np.linalg.inv(a[0] * br.M + a[1] * br.C + br.K)
+    Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
     lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
