@@ -8,4 +8,13 @@ __version__ = "0.1.0"
 from .config import ConfigError, compose  # noqa: E402
 from .simulate import simulate  # noqa: E402
 
-__all__ = ["ConfigError", "compose", "simulate", "__version__"]
+
+
+def open_study(path):
+    """Open a study's ``study.zarr`` lazily (see :func:`vbi.study.open_study`)."""
+    from .study import open_study as _open
+
+    return _open(path)
+
+
+__all__ = ["ConfigError", "compose", "open_study", "simulate", "__version__"]

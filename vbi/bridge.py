@@ -12,10 +12,11 @@ which also tabulates, per element, the map from ``q`` to the element's four Herm
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
+from numba import njit
 
 SUPPORT_TYPES = ("pinned", "fixed", "free")
 
@@ -64,20 +65,30 @@ def hermite(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
     """
     xi = np.asarray(xi, dtype=float)
     h = np.broadcast_to(np.asarray(h, dtype=float), xi.shape)
-    x2, x3 = xi * xi, xi * xi * xi
-    out = np.empty(xi.shape + (3, 4))
-    out[..., 0, 0] = 1 - 3 * x2 + 2 * x3
-    out[..., 0, 1] = h * (xi - 2 * x2 + x3)
-    out[..., 0, 2] = 3 * x2 - 2 * x3
-    out[..., 0, 3] = h * (x3 - x2)
-    out[..., 1, 0] = (-6 * xi + 6 * x2) / h
-    out[..., 1, 1] = 1 - 4 * xi + 3 * x2
-    out[..., 1, 2] = (6 * xi - 6 * x2) / h
-    out[..., 1, 3] = 3 * x2 - 2 * xi
-    out[..., 2, 0] = (-6 + 12 * xi) / h**2
-    out[..., 2, 1] = (-4 + 6 * xi) / h
-    out[..., 2, 2] = (6 - 12 * xi) / h**2
-    out[..., 2, 3] = (6 * xi - 2) / h
+    out = _hermite_flat(np.ascontiguousarray(xi).ravel(), np.ascontiguousarray(h).ravel())
+    return out.reshape(xi.shape + (3, 4))
+
+
+@njit(cache=True)
+def _hermite_flat(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
+    # compiled: the contact tables evaluate this at every wheel and time step of every run
+    out = np.empty((xi.size, 3, 4))
+    for i in range(xi.size):
+        x, L = xi[i], h[i]
+        x2 = x * x
+        x3 = x2 * x
+        out[i, 0, 0] = 1 - 3 * x2 + 2 * x3
+        out[i, 0, 1] = L * (x - 2 * x2 + x3)
+        out[i, 0, 2] = 3 * x2 - 2 * x3
+        out[i, 0, 3] = L * (x3 - x2)
+        out[i, 1, 0] = (-6 * x + 6 * x2) / L
+        out[i, 1, 1] = 1 - 4 * x + 3 * x2
+        out[i, 1, 2] = (6 * x - 6 * x2) / L
+        out[i, 1, 3] = 3 * x2 - 2 * x
+        out[i, 2, 0] = (-6 + 12 * x) / (L * L)
+        out[i, 2, 1] = (-4 + 6 * x) / L
+        out[i, 2, 2] = (6 - 12 * x) / (L * L)
+        out[i, 2, 3] = (6 * x - 2) / L
     return out
 
 
@@ -245,6 +256,12 @@ class BridgeModel:
     def length(self) -> float:
         return self.beam.length
 
+    def with_damping(self, damping_ratio: float) -> "BridgeModel":
+        """The same model with Rayleigh damping ``damping_ratio`` on modes 1 and 2 (cheap: the
+        modes and matrices are shared, only ``C`` is new)."""
+        a0, a1 = rayleigh_pair(damping_ratio, self.freqs)
+        return replace(self, C=a0 * self.M + a1 * self.K, rayleigh=(a0, a1), damping_ratio=damping_ratio)
+
     def contact_tables(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Element index (-1 off the bridge) and Hermite values for wheel positions ``x``.
 
@@ -271,6 +288,13 @@ def en1990_cutoff(freqs: np.ndarray) -> float:
     return float(max(30.0, 1.5 * freqs[0], f3))
 
 
+def rayleigh_pair(damping_ratio: float, freqs: np.ndarray) -> tuple[float, float]:
+    """Rayleigh coefficients (a0, a1) giving ``damping_ratio`` on the first two modes."""
+    if damping_ratio > 0 and freqs.size >= 2:
+        return rayleigh_coefficients(damping_ratio, damping_ratio, 2 * np.pi * freqs[0], 2 * np.pi * freqs[1])
+    return 0.0, 0.0
+
+
 def make_bridge_model(beam: Beam, damping_ratio: float, n_modes: int | None, x_out: float) -> BridgeModel:
     """Reduce a beam to generalised coordinates and add Rayleigh damping on modes 1 and 2.
 
@@ -280,10 +304,7 @@ def make_bridge_model(beam: Beam, damping_ratio: float, n_modes: int | None, x_o
     """
     freqs, phi = beam.modes()
     om = 2 * np.pi * freqs
-    if damping_ratio > 0 and freqs.size >= 2:
-        a0, a1 = rayleigh_coefficients(damping_ratio, damping_ratio, om[0], om[1])
-    else:
-        a0 = a1 = 0.0
+    a0, a1 = rayleigh_pair(damping_ratio, freqs)
     f_cut = en1990_cutoff(freqs)
     if n_modes is None:
         T = np.zeros((beam.M.shape[0], beam.free.size))

@@ -50,3 +50,35 @@ def _run(cfg: DictConfig) -> None:
 def run() -> None:
     """``vbi-run``: simulate one configuration and write ``result.nc`` in the Hydra run dir."""
     _run()
+
+
+@hydra.main(config_path=str(CONF_DIR), config_name="study", version_base="1.3")
+def _study(cfg: DictConfig) -> None:
+    from .study import load_study, run_study
+    from .study.runner import SENSITIVITY
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        spec = load_study(cfg)
+        ds = run_study(spec, run_dir)
+    except ConfigError as exc:
+        print(f"vbi-study: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        print(f"vbi-study: interrupted; finished batches are kept in {run_dir}: run the same command "
+              "again to resume", file=sys.stderr)
+        sys.exit(130)
+    status = ds.status.values
+    print(f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
+          f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)")
+    print(f"  store: {run_dir / 'study.zarr'}   (vbi.open_study({str(run_dir)!r}))")
+    if (run_dir / SENSITIVITY).exists():
+        print(f"  sensitivity: {run_dir / SENSITIVITY}")
+
+
+def study() -> None:
+    """``vbi-study study=<name>``: run or resume a parametric study in the Hydra run dir."""
+    from .study import register_studies
+
+    register_studies()
+    _study()

@@ -6,7 +6,7 @@ here, with a message naming the key and its allowed range, before any numerics r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -157,36 +157,49 @@ def bridge_spec(cfg: DictConfig) -> BridgeSpec:
                       number(cfg, "bridge.damping_ratio", ge=0, lt=1, default=0.0), n_el, modes, xo)
 
 
-@lru_cache(maxsize=64)
 def build_bridge(spec: BridgeSpec, f_max: float) -> BridgeModel:
     """Bridge model for a spec and the highest frequency that matters, ``f_max`` [Hz].
 
-    Cached: a sweep that varies only vehicle or speed parameters reuses the matrices and modes.
     Auto rules: keep the modes up to ``MODAL_FACTOR * f_max`` (at least 3); choose elements so
     that the highest retained mode has ``ELEMENTS_PER_HALF_WAVE`` elements per half-wave (at
-    least 10 per span, an even number so that midspan is a node).
+    least 10 per span, an even number so that midspan is a node).  The mesh, its modes and the
+    reduced model are cached per process by (spec, elements, modes), which f_max only selects:
+    a sweep over speed, vehicle or bridge damping reuses them and only forms a new ``C``.
     """
     f_keep = MODAL_FACTOR * f_max
     if spec.n_elements is None:
         # bending wave number of the highest kept mode on the softest/heaviest span
         k = max((2 * np.pi * f_keep) ** 0.5 * (m / ei) ** 0.25 for ei, m in zip(spec.EI, spec.m))
         h = np.pi / k / ELEMENTS_PER_HALF_WAVE
-        n_el = [max(10, 2 * math.ceil(L / h / 2)) for L in spec.spans]
+        n_el = tuple(max(10, 2 * math.ceil(L / h / 2)) for L in spec.spans)
     else:
-        n_el = [spec.n_elements] * len(spec.spans)
-    beam = build_beam(list(spec.spans), list(spec.EI), list(spec.m), n_el, list(spec.supports))
-    if beam.free.size == 0 or np.linalg.matrix_rank(beam.K[np.ix_(beam.free, beam.free)]) < beam.free.size:
-        raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
-                          "(not enough supports); use pinned or fixed supports")
-    x_out = spec.output_x if spec.output_x is not None else spec.spans[0] / 2
+        n_el = (spec.n_elements,) * len(spec.spans)
+    undamped = replace(spec, damping_ratio=0.0)
+    freqs = _beam(undamped, n_el)[1]
     if spec.modes == "full":
         n_modes = None
     else:
-        freqs, _ = beam.modes()
         n_modes = spec.modes if spec.modes != "auto" else max(3, int(np.sum(freqs <= f_keep)))
         if n_modes > freqs.size:
             raise ConfigError(f"bridge.modes = {n_modes}: must be <= {freqs.size} (free DOFs of the mesh)")
-    return make_bridge_model(beam, spec.damping_ratio, n_modes, x_out)
+    model = _reduced_bridge(undamped, n_el, n_modes)
+    return model.with_damping(spec.damping_ratio) if spec.damping_ratio > 0 else model
+
+
+@lru_cache(maxsize=64)
+def _beam(spec: BridgeSpec, n_el: tuple[int, ...]):
+    """The FE beam of a spec and mesh, and its natural frequencies."""
+    beam = build_beam(list(spec.spans), list(spec.EI), list(spec.m), list(n_el), list(spec.supports))
+    if beam.free.size == 0 or np.linalg.matrix_rank(beam.K[np.ix_(beam.free, beam.free)]) < beam.free.size:
+        raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
+                          "(not enough supports); use pinned or fixed supports")
+    return beam, beam.modes()[0]
+
+
+@lru_cache(maxsize=64)
+def _reduced_bridge(spec: BridgeSpec, n_el: tuple[int, ...], n_modes: int | None) -> BridgeModel:
+    x_out = spec.output_x if spec.output_x is not None else spec.spans[0] / 2
+    return make_bridge_model(_beam(spec, n_el)[0], 0.0, n_modes, x_out)
 
 
 def build_vehicle(cfg: DictConfig) -> vehicles.Vehicle:
@@ -319,8 +332,7 @@ def build_system(cfg: DictConfig | dict) -> System:
     profile = build_profile(cfg)
     if method == "embs" and veh.n_dofs and np.any(veh.wheel_mass <= 0):
         raise ConfigError("solver.name = 'embs': needs vehicle wheel masses > 0")
-    # EN cut-off from a coarse model of the same bridge (f1, f3 converge fast)
-    coarse = build_bridge(BridgeSpec(spec.spans, spec.EI, spec.m, spec.supports, 0.0, None, 3, spec.output_x), 1.0)
+    coarse = _coarse_bridge(spec)
     f_max = max(coarse.f_cut_en, vehicle_max_frequency(veh))
     if getattr(profile, "track_class", None) is not None:
         f_max = max(f_max, speed * float(np.max(profile.omegas)) / (2 * np.pi))
@@ -332,7 +344,25 @@ def build_system(cfg: DictConfig | dict) -> System:
         raise ConfigError(f"solver.dt = {dt}: cannot resolve the model; must be <= "
                           f"{1.0 / (MIN_STEPS_PER_PERIOD * f_max):.4g} s = 1/({MIN_STEPS_PER_PERIOD} f_max), "
                           f"f_max = {f_max:.4g} Hz (default: auto = {1.0 / (STEPS_PER_PERIOD * f_max):.4g} s)")
+    return assemble_system(bridge, veh, profile, speed, dt, _free_vibration(cfg, coarse), beta, gamma)
+
+
+def _coarse_bridge(spec: BridgeSpec) -> BridgeModel:
+    """A coarse model of the same bridge for f1 and the EN cut-off (f1..f3 converge fast)."""
+    return build_bridge(BridgeSpec(spec.spans, spec.EI, spec.m, spec.supports, 0.0, None, 3, spec.output_x), 1.0)
+
+
+def _free_vibration(cfg: dict, coarse: BridgeModel) -> float:
     tail = auto_or_number(cfg, "solver.free_vibration_s", ge=0)
-    if tail is None:
-        tail = 2.0 / bridge.freqs[0]
-    return assemble_system(bridge, veh, profile, speed, dt, tail, beta, gamma)
+    return 2.0 / coarse.freqs[0] if tail is None else tail
+
+
+def run_duration(cfg: DictConfig | dict) -> float:
+    """Simulated time of a configuration [s] (train on and off the bridge plus the free-vibration
+    tail), without building the system: studies size their common history grid with it."""
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg, resolve=True)
+    spec = bridge_spec(cfg)
+    speed = number(cfg, "speed_kmh", gt=0, le=1500) / 3.6
+    offsets = build_vehicle(cfg).axle_offsets
+    return (sum(spec.spans) + float(np.max(offsets))) / speed + _free_vibration(cfg, _coarse_bridge(spec))

@@ -1,0 +1,59 @@
+"""Study throughput: ``sobol_rail_car`` at N = 256 (2560 rail-car runs) on 1 and 2 workers.
+
+Targets (issue #3): >= 100 runs/s end to end on 2 workers (store writes included) and >= 1.7x
+from 1 to 2 workers.  Reported: the evaluation rate (first batch submitted to last batch
+written) and the wall time including the LocalCluster start and the sensitivity analysis.
+Run: ``make bench`` (or ``.venv/bin/python benchmarks/bench_study.py [N]``).
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+
+from vbi.study import compose_study, load_study, run_study
+from vbi.study.runner import log
+
+
+class _Rate:
+    """Picks the evaluation rate from the runner's log line."""
+
+    def __init__(self):
+        self.rate = float("nan")
+
+    def __call__(self, record):
+        if record.getMessage().startswith("evaluated at"):
+            self.rate = float(record.getMessage().split()[2])
+        return True
+
+
+def bench(n: int, workers: int) -> tuple[float, float, int]:
+    spec = load_study(compose_study("sobol_rail_car", [f"study.n={n}", f"study.workers={workers}",
+                                                       "study.progress=false"]))
+    grab = _Rate()
+    log.addFilter(grab)
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run_study(spec, d)
+        wall = time.perf_counter() - t0
+    log.removeFilter(grab)
+    return grab.rate, wall, spec.n_samples
+
+
+def main() -> None:
+    import logging
+
+    logging.basicConfig(level=logging.WARNING)
+    log.setLevel(logging.INFO)
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 256
+    bench(8, 1)   # warm the numba cache on disk (first run of a fresh clone compiles)
+    res = {w: bench(n, w) for w in (1, 2)}
+    for w, (rate, wall, runs) in res.items():
+        print(f"sobol_rail_car N={n}: {runs} runs on {w} worker(s): {rate:7.1f} runs/s evaluation, "
+              f"{runs / wall:7.1f} runs/s wall ({wall:.1f} s incl. cluster start and sensitivity)")
+    print(f"scaling 1 -> 2 workers: {res[2][0] / res[1][0]:.2f}x (evaluation), "
+          f"{res[1][1] / res[2][1]:.2f}x (wall)")
+
+
+if __name__ == "__main__":
+    main()
