@@ -1,5 +1,6 @@
 # vbi-run: one vehicle crossing one bridge at constant speed.
 defaults:
+  - vbi_run_schema       # typed top level (vbi/config.py: RunSchema)
   - bridge: thesis_25m
   - vehicle: sprung_mass
   - track: smooth

@@ -34,6 +34,27 @@ class ConfigError(ValueError):
     """An invalid configuration value; the message names the key and the allowed values."""
 
 
+@dataclass
+class RunSchema:
+    """Typed top level of a run config (``speed_kmh=10`` composes to 10.0, ``speed_kmh=fast`` is
+    rejected by Hydra); the group contents are checked by the builders below."""
+
+    speed_kmh: float = 100.0
+    bridge: Any = None
+    vehicle: Any = None
+    track: Any = None
+    solver: Any = None
+
+
+def _register_schema() -> None:
+    from hydra.core.config_store import ConfigStore
+
+    ConfigStore.instance().store(name="vbi_run_schema", node=RunSchema)
+
+
+_register_schema()
+
+
 def compose(overrides: list[str] | None = None) -> DictConfig:
     """Compose the run configuration from ``conf/`` with Hydra overrides.
 
@@ -49,11 +70,17 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
-    except HydraException as exc:  # unknown preset / malformed override
-        raise ConfigError(f"{exc}\nAvailable presets: {available_presets()}") from None
+    except HydraException as exc:  # unknown preset / malformed override / wrong type
+        raise ConfigError(f"{hydra_message(exc)}\nAvailable presets: {available_presets()}") from None
     cfg = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
     cfg.pop("hydra", None)
     return cfg
+
+
+def hydra_message(exc: Exception) -> str:
+    """A Hydra error with its cause (OmegaConf's type errors name the key and the value)."""
+    cause = exc.__cause__
+    return f"{exc}: {str(cause).splitlines()[0]}" if cause is not None and str(cause) else str(exc)
 
 
 def available_presets() -> dict[str, list[str]]:

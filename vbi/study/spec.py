@@ -20,7 +20,7 @@ from typing import Any, Callable, Dict, List, Optional
 
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from ..config import CONF_DIR, ConfigError, _get, build_system
+from ..config import CONF_DIR, ConfigError, RunSchema, _get, build_system, hydra_message
 from ..results import HISTORIES, SCALARS, VARIABLES
 from .design import DESIGNS, Factor, n_samples
 
@@ -71,14 +71,9 @@ class StudySchema:
 
 
 @dataclass
-class StudyAppSchema:
+class StudyAppSchema(RunSchema):
     """Top level of the ``vbi-study`` config: the base run plus ``study``."""
 
-    speed_kmh: float = 100.0
-    bridge: Any = None
-    vehicle: Any = None
-    track: Any = None
-    solver: Any = None
     study: StudySchema = field(default_factory=StudySchema)
 
 
@@ -127,7 +122,7 @@ def compose_study(name: str, overrides: list[str] | None = None) -> DictConfig:
             cfg = compose(config_name="study", overrides=[f"study={name}", *(overrides or [])],
                           return_hydra_config=True)
     except HydraException as exc:
-        raise ConfigError(str(exc)) from None
+        raise ConfigError(hydra_message(exc)) from None
     from hydra.core.hydra_config import HydraConfig
 
     HydraConfig.instance().set_config(cfg)   # resolves ${hydra:runtime.choices.study}
@@ -194,7 +189,7 @@ def key_units(key: str) -> str:
         return table[last]
     for suffix, unit in (("_inertia", "kg m2"), ("_mass", "kg"), ("_stiffness", "N m-1"),
                          ("_damping", "N s m-1"), ("_distance", "m"), ("_wheelbase", "m")):
-        if last.endswith(suffix):
+        if last.endswith(suffix) or last == suffix[1:]:
             return unit
     return "1"
 

@@ -1,0 +1,291 @@
+"""Studies end to end: configuration, Dask execution, the zarr store, resume and faults.
+
+Most tests run on ``dask_cluster`` (conftest): a real scheduler and two worker processes
+started on loopback.  Results are compared with direct ``vbi.simulate`` runs (rtol 1e-12: the
+same deterministic computation in another process; BLAS threading may reorder sums).
+"""
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+
+import vbi
+from conftest import BIN, TESTS_DIR, free_port
+from study_models import ishigami  # noqa: F401  (importable by the workers via PYTHONPATH)
+from vbi.config import ConfigError
+from vbi.study import compose_study, load_study, run_study
+from vbi.study.store import DONE, FAILED, STORE
+
+ISHIGAMI_STUDY = """\
+# @package _global_
+study:
+  design: sobol
+  n: {n}
+  seed: 3
+  model: python:study_models:ishigami
+  outputs: [y]
+  factors:
+    x1: {{key: x1, range: [-3.141592653589793, 3.141592653589793]}}
+    x2: {{key: x2, range: [-3.141592653589793, 3.141592653589793]}}
+    x3: {{key: x3, range: [-3.141592653589793, 3.141592653589793]}}
+"""
+FLAKY_STUDY = """\
+# @package _global_
+study:
+  design: lhs
+  n: 40
+  seed: 1
+  batch_size: 8
+  model: python:study_models:flaky
+  outputs: [y]
+  factors:
+    x: {key: x, range: [0.0, 1.0]}
+"""
+GRID_STUDY = """\
+# @package _global_
+defaults:
+  - override /vehicle: sprung_mass
+study:
+  design: grid
+  factors:
+    speed_kmh: {key: speed_kmh, levels: [100.0, 200.0]}
+    solver: {key: solver, levels: [coupled, lagrange]}
+    stiffness: {key: vehicle.stiffness, scale: [0.5, 1.5], n_levels: 2}
+  outputs: [peak_midspan_displacement, daf, peak_body_acceleration]
+  histories: [midspan_displacement, contact_force]
+  history_dt: 0.005
+"""
+
+
+@pytest.fixture()
+def studies(tmp_path, monkeypatch):
+    """``studies(name, text)``: write a study file where vbi-study looks ($VBI_STUDY_PATH)."""
+    d = tmp_path / "studies"
+    d.mkdir()
+    monkeypatch.setenv("VBI_STUDY_PATH", str(d))
+
+    def _write(name, text):
+        (d / f"{name}.yaml").write_text(text)
+        return name
+    return _write
+
+
+def _spec(name, *overrides, scheduler=None):
+    extra = [f"study.scheduler={scheduler}"] if scheduler else []
+    return load_study(compose_study(name, [*overrides, *extra, "study.progress=false"]))
+
+
+def _store_bytes(path: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+# ---------------------------------------------------------------------------- configuration
+def test_sobol_rail_car_has_the_design_card_factors():
+    spec = load_study(compose_study("sobol_rail_car"))
+    names = [f.name for f in spec.factors]
+    assert names == ["speed_kmh", "body_mass", "primary_stiffness", "secondary_stiffness", "primary_damping",
+                     "secondary_damping", "bridge_damping_ratio", "irregularity_class"]
+    f = {f.name: f for f in spec.factors}
+    assert (f["speed_kmh"].low, f["speed_kmh"].high, f["speed_kmh"].units) == (100, 300, "km/h")
+    assert (f["body_mass"].low, f["body_mass"].high, f["body_mass"].relative, f["body_mass"].units) == \
+        (0.8, 1.2, True, "kg")
+    assert (f["primary_stiffness"].low, f["secondary_stiffness"].high) == (0.7, 1.3)
+    assert (f["primary_damping"].low, f["secondary_damping"].high, f["primary_damping"].units) == (0.5, 1.5, "N s m-1")
+    assert (f["bridge_damping_ratio"].low, f["bridge_damping_ratio"].high) == (0.0, 0.04)
+    assert f["irregularity_class"].levels == (4, 5, 6)
+    assert spec.base["vehicle"]["type"] == "rail_car_10dof" and spec.base["bridge"]["name"] == "thesis_25m"
+    assert spec.design == "sobol" and spec.n_samples == spec.n * (8 + 2)
+
+
+def test_overrides_are_typed():
+    cfg = compose_study("sobol_rail_car", ["speed_kmh=10", "study.n=64"])
+    assert isinstance(cfg.speed_kmh, float) and cfg.speed_kmh == 10.0
+    with pytest.raises(ConfigError, match=r"study.n=6.5.*could not be converted to Integer"):
+        compose_study("sobol_rail_car", ["study.n=6.5"])
+    with pytest.raises(ConfigError, match=r"speed_kmh=fast.*Float"):
+        compose_study("sobol_rail_car", ["speed_kmh=fast"])
+
+
+@pytest.mark.parametrize("override,message", [
+    ("study.factors.irregularity_class.levels=[4,4.5]",
+     r"irregularity_class \(track.irregularity_class = 4.5\).*must be one of 4, 5, 6"),
+    ("study.factors.body_mass.key=vehicle.bodymass", r"study.factors.body_mass.key: 'vehicle.bodymass' is not a key"),
+    ("study.factors.speed_kmh.range=[200,200]", r"study.factors.speed_kmh.range: \[200, 200\] is empty"),
+    ("study.n=48", r"study.n: 48: a Sobol design needs a power of 2 \(e.g. 32 or 64\)"),
+    ("study.outputs=[peak_deck_thing]", r"study.outputs: \['peak_deck_thing'\]: unknown; allowed: .*daf"),
+    ("study.design=grid", r"study.factors.speed_kmh.n_levels: None: a grid design needs n_levels >= 2"),
+    ("study.design=taguchi", r"study.design: 'taguchi': must be one of grid, sobol, morris, lhs"),
+    ("study.factors.body_mass.scale=[-1.2,0.8]", r"body_mass \(vehicle.body_mass = -41076.*must be a number > 0"),
+])
+def test_bad_study_input_names_the_key(override, message):
+    with pytest.raises(ConfigError, match=message):
+        load_study(compose_study("sobol_rail_car", [override]))
+
+
+def test_scheduler_address_from_dask_convention(monkeypatch):
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://10.0.0.7:8786")
+    assert load_study(compose_study("sobol_rail_car")).scheduler == "tcp://10.0.0.7:8786"
+    spec = load_study(compose_study("sobol_rail_car", ["study.scheduler=tcp://10.0.0.8:8786"]))
+    assert spec.scheduler == "tcp://10.0.0.8:8786"
+
+
+def test_unreachable_scheduler_stops_before_writing(tmp_path):
+    port = free_port()
+    spec = _spec("sobol_rail_car", "study.n=4", "study.connect_timeout=1", scheduler=f"tcp://127.0.0.1:{port}")
+    with pytest.raises(ConfigError, match=rf"study.scheduler = 'tcp://127.0.0.1:{port}': cannot connect"):
+        run_study(spec, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+# ---------------------------------------------------------------------------- runs on Dask
+def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
+    spec = _spec(studies("grid_sprung", GRID_STUDY), scheduler=dask_cluster)
+    ds = run_study(spec, tmp_path)
+    assert ds.sizes["sample"] == 2 * 2 * 2 and set(ds.status.values) == {DONE}
+    assert isinstance(ds.daf.data, __import__("dask").array.Array)     # opened lazily
+    for var in [*ds.data_vars.values(), *ds.coords.values()]:
+        assert var.attrs.get("units") and var.attrs.get("long_name"), var.name
+    assert ds.speed_kmh.attrs["units"] == "km/h" and ds.stiffness.attrs["units"] == "N m-1"
+    assert ds.attrs["fingerprint"] == spec.fingerprint and ds.attrs["vbi_version"] == vbi.__version__
+    assert len(ds.attrs["git_commit"]) in (7, 40) or ds.attrs["git_commit"] == "unknown"
+    k0 = vbi.compose(["vehicle=sprung_mass"]).vehicle.stiffness
+    for i in range(ds.sizes["sample"]):
+        s = ds.isel(sample=i)
+        ref = vbi.simulate(vbi.compose([f"speed_kmh={float(s.speed_kmh)}", f"solver={str(s.solver.values)}",
+                                        f"vehicle.stiffness={float(s.stiffness)}"]))
+        for name in spec.outputs:
+            np.testing.assert_allclose(float(s[name]), float(ref[name]), rtol=1e-12)
+        u = np.interp(ds.time.values, ref.time.values, ref.midspan_displacement.values, right=np.nan)
+        np.testing.assert_allclose(s.midspan_displacement.values, u, rtol=1e-12, atol=1e-18)
+        assert s.contact_force.shape == (ds.sizes["time"], 1)
+    np.testing.assert_allclose(sorted(set(ds.stiffness.values)), [0.5 * k0, 1.5 * k0])
+    # the slow (100 km/h) samples fill the grid; the fast ones are NaN after their end
+    assert np.isnan(ds.midspan_displacement.sel(sample=ds.speed_kmh == 200).values[:, -1]).all()
+    assert not np.isnan(ds.midspan_displacement.sel(sample=ds.speed_kmh == 100).values[:, -2]).any()
+
+
+def test_ishigami_through_the_whole_pipeline(studies, dask_cluster, tmp_path):
+    spec = _spec(studies("ishigami", ISHIGAMI_STUDY.format(n=1024)), scheduler=dask_cluster)
+    run_study(spec, tmp_path)
+    s = xr.open_dataset(tmp_path / "sensitivity.nc").sel(output="y")
+    np.testing.assert_allclose(s.S1.values, [0.3139, 0.4424, 0.0], atol=0.03)   # bootstrap half-width ~0.06
+    np.testing.assert_allclose(s.ST.values, [0.5576, 0.4424, 0.2437], atol=0.03)
+    assert s.n_base.values[-1] == 1024 and s.S1_convergence.dims == ("n_base", "parameter")
+
+
+def test_failed_samples_are_recorded_and_rerun_on_resume(studies, dask_cluster, study_env, tmp_path):
+    flag, calls = Path(study_env["VBI_TEST_FAIL_FLAG"]), Path(study_env["VBI_TEST_CALLS"])
+    flag.touch()
+    calls.unlink(missing_ok=True)
+    spec = _spec(studies("flaky", FLAKY_STUDY), scheduler=dask_cluster)
+    ds = run_study(spec, tmp_path)
+    x, status = ds.x.values, ds.status.values
+    np.testing.assert_array_equal(status, np.where(x > 0.5, FAILED, DONE))
+    assert all("> 0.5 while" in e for e in ds.error.values[x > 0.5]) and set(ds.error.values[x <= 0.5]) == {""}
+    assert np.isnan(ds.y.values[x > 0.5]).all()
+    n_calls = len(calls.read_text().split())
+    assert n_calls == 40
+    flag.unlink()
+    ds = run_study(spec, tmp_path)          # the same study in the same dir: resume
+    assert set(ds.status.values) == {DONE} and set(ds.error.values) == {""}
+    np.testing.assert_allclose(ds.y.values, 2 * ds.x.values)
+    assert len(calls.read_text().split()) - n_calls == int(np.sum(x > 0.5))   # only the failed reran
+
+
+def test_store_of_another_study_is_refused_untouched(studies, dask_cluster, tmp_path):
+    name = studies("ishigami", ISHIGAMI_STUDY.format(n=8))
+    run_study(_spec(name, scheduler=dask_cluster), tmp_path)
+    before = _store_bytes(tmp_path / STORE)
+    with pytest.raises(ConfigError, match="holds a different study"):
+        run_study(_spec(name, "study.seed=4", scheduler=dask_cluster), tmp_path)
+    assert _store_bytes(tmp_path / STORE) == before
+
+
+def test_model_parts_are_built_once_per_worker(dask_cluster, tmp_path):
+    from distributed import Client
+
+    def cache():
+        from vbi import config
+        return config._beam.cache_info().misses, config._reduced_bridge.cache_info().misses
+
+    with Client(dask_cluster) as c:
+        before = c.run(cache)
+        spec = _spec("sobol_rail_car", "study.n=16", "study.factors.speed_kmh.range=[150,160]",
+                     scheduler=dask_cluster)
+        run_study(spec, tmp_path)
+        after = c.run(cache)
+    built = sum(a[1] - b[1] for a, b in zip(after.values(), before.values()))
+    # 160 samples, two workers: a couple of meshes each (speed sets the retained modes)
+    assert 0 < built <= 8, (before, after)
+
+
+@pytest.fixture(scope="session")
+def rail_reference(dask_cluster, tmp_path_factory):
+    """An uninterrupted sobol_rail_car run (N = 32, 320 runs) on the loopback cluster."""
+    d = tmp_path_factory.mktemp("rail_ref")
+    run_study(_spec("sobol_rail_car", "study.n=32", scheduler=dask_cluster), d)
+    return d
+
+
+def _done(path: Path) -> int:
+    try:
+        return int(np.sum(zarr.open_group(str(path), mode="r", zarr_format=2)["status"][:] == DONE))
+    except Exception:  # noqa: BLE001 - not created yet
+        return 0
+
+
+@pytest.mark.slow
+def test_resume_after_kill_is_bit_identical(rail_reference, tmp_path):
+    """vbi-study killed (SIGKILL, workers included) mid-study, then the same command again."""
+    cmd = [str(BIN / "vbi-study"), "study=sobol_rail_car", "study.n=32", f"hydra.run.dir={tmp_path}"]
+    env = {k: v for k, v in os.environ.items() if k != "DASK_SCHEDULER_ADDRESS"}
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while _done(tmp_path / STORE) < 40 and p.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    done = _done(tmp_path / STORE)
+    assert 0 < done < 320, done
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "320/320 samples done, 0 failed" in r.stdout
+    assert _store_bytes(tmp_path / STORE) == _store_bytes(rail_reference / STORE)
+    a, b = xr.load_dataset(tmp_path / "sensitivity.nc"), xr.load_dataset(rail_reference / "sensitivity.nc")
+    xr.testing.assert_identical(a, b)
+
+
+@pytest.mark.slow
+def test_worker_killed_mid_study(rail_reference, dask_cluster, tmp_path):
+    from distributed import Client
+
+    spec = _spec("sobol_rail_car", "study.n=32", scheduler=dask_cluster)
+    out = {}
+    t = threading.Thread(target=lambda: out.update(ds=run_study(spec, tmp_path)))
+    with Client(dask_cluster) as c:
+        pids = c.run(os.getpid)
+        t.start()
+        deadline = time.time() + 60
+        while _done(tmp_path / STORE) < 40 and time.time() < deadline:
+            time.sleep(0.01)
+        os.kill(next(iter(pids.values())), signal.SIGKILL)     # the nanny restarts it
+        t.join(180)
+        c.wait_for_workers(2, timeout=60)
+    assert set(out["ds"].status.values) == {DONE}
+    assert _store_bytes(tmp_path / STORE) == _store_bytes(rail_reference / STORE)
+
+
+def test_cli_bad_input_exits_2_without_traceback(tmp_path):
+    r = subprocess.run([str(BIN / "vbi-study"), "study=sobol_rail_car", "study.n=100", f"hydra.run.dir={tmp_path}"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert "study.n: 100: a Sobol design needs a power of 2" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / STORE).exists()
