@@ -11,4 +11,5 @@ speed_kmh: 100.0          # vehicle speed [km/h]
 
 hydra:
   job:
+    name: vbi-run            # the log file is <run dir>/vbi-run.log
     chdir: false

@@ -18,4 +18,8 @@ hydra:
     dir: multirun/studies/${hydra:runtime.choices.study}
     subdir: ${hydra.job.override_dirname}
   job:
+    name: vbi-study          # the log file is <run dir>/vbi-study.log
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [study]

@@ -289,3 +289,19 @@ def test_cli_bad_input_exits_2_without_traceback(tmp_path):
     assert r.returncode == 2
     assert "study.n: 100: a Sobol design needs a power of 2" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / STORE).exists()
+
+
+@pytest.mark.slow
+def test_study_multirun_on_the_dask_launcher(tmp_path):
+    """``vbi-study -m hydra/launcher=dask solver=coupled,lagrange``: both studies run their batches
+    on the launcher's cluster (from inside its tasks, without deadlock)."""
+    r = subprocess.run([str(BIN / "vbi-study"), "-m", "hydra/launcher=dask", "study=sobol_rail_car", "study.n=2",
+                        "solver=coupled,lagrange", f"hydra.sweep.dir={tmp_path}"],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    runs = {p.parent.name: vbi.open_study(p.parent) for p in tmp_path.glob("*/study.zarr")}
+    assert sorted(runs) == ["solver=coupled,study.n=2", "solver=lagrange,study.n=2"]
+    for ds in runs.values():
+        assert set(ds.status.values) == {DONE} and ds.sizes["sample"] == 20
+    a, b = (runs[k].peak_midspan_displacement.values for k in sorted(runs))
+    np.testing.assert_allclose(a, b, rtol=2e-3)     # coupled and lagrange agree (issue #2: <= 0.02 %)

@@ -56,6 +56,7 @@ def run() -> None:
 def _study(cfg: DictConfig) -> None:
     from .study import load_study, run_study
     from .study.runner import SENSITIVITY
+    from .study.store import STORE, read_region
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
@@ -68,7 +69,7 @@ def _study(cfg: DictConfig) -> None:
         print(f"vbi-study: interrupted; finished batches are kept in {run_dir}: run the same command "
               "again to resume", file=sys.stderr)
         sys.exit(130)
-    status = ds.status.values
+    status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
     print(f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
           f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)")
     print(f"  store: {run_dir / 'study.zarr'}   (vbi.open_study({str(run_dir)!r}))")

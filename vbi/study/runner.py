@@ -23,7 +23,7 @@ from ..config import ConfigError, run_duration
 from ..results import result_arrays
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
-from .spec import ERROR_CHARS, StudySpec, apply_values, python_model
+from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
 from .store import DONE, FAILED, STORE, check_existing, create, factor_columns, read_region, template, write_region
 
 log = logging.getLogger("vbi.study")
@@ -128,7 +128,7 @@ def dask_client(spec: StudySpec) -> Iterator:
     """The Dask client of a study: an existing cluster if one is named (``study.scheduler`` or
     ``$DASK_SCHEDULER_ADDRESS``), the cluster of the current worker when the study itself runs
     in a Dask task (Hydra's dask launcher), else a LocalCluster of ``study.workers`` processes."""
-    from distributed import Client, LocalCluster, get_worker, worker_client
+    from distributed import Client, LocalCluster, get_client, get_worker, secede
 
     logging.getLogger("distributed").setLevel(logging.WARNING)   # the study reports its own progress
 
@@ -138,9 +138,12 @@ def dask_client(spec: StudySpec) -> Iterator:
     except ValueError:
         inside = False
     if inside:
-        with worker_client() as client:
-            log.info("running on the Dask cluster of the launching worker (%s)", client.scheduler.address)
-            yield client
+        # leave the worker's thread pool for good: the study's own batches need the slot, and
+        # rejoining at the end could wait forever behind a queued job holding it
+        secede()
+        client = get_client()
+        log.info("running on the Dask cluster of the launching worker (%s)", client.scheduler.address)
+        yield client
         return
     if spec.scheduler:
         try:
@@ -239,10 +242,9 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset:
                 log.info("resuming %s: %d of %d samples done, %d failed before (rerun)", path,
                          int(np.sum(status == DONE)), n, int(np.sum(status == FAILED)))
             _evaluate(client, spec, X, grid, path, status)
-    result = open_study(run_dir)
     if spec.sensitivity and spec.design in ("sobol", "morris"):
-        write_sensitivity(spec, result, X, run_dir)
-    return result
+        write_sensitivity(spec, path, X, run_dir)
+    return open_study(run_dir)
 
 
 def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: np.ndarray) -> None:
@@ -274,15 +276,18 @@ def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: 
                     failed, "; ".join(f"sample {i}: {e}" for i, e in first_errors[:3]))
 
 
-def write_sensitivity(spec: StudySpec, ds: xr.Dataset, X: np.ndarray, run_dir: Path) -> xr.Dataset | None:
+def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path) -> xr.Dataset | None:
     """Sobol / Morris indices of every output to ``sensitivity.nc`` (all samples must be done)."""
-    status = ds.status.values
+    # read with zarr, not through dask: inside a Dask task (the Hydra dask launcher) a dask
+    # compute would wait for the worker thread this study occupies
+    data = read_region(path, [*spec.outputs, "status"], 0, X.shape[0])
+    status = data["status"]
     if np.any(status != DONE):
         log.warning("sensitivity skipped: %d samples are not done (rerun the study to retry them)",
                     int(np.sum(status != DONE)))
         return None
-    Y = {k: ds[k].values for k in spec.outputs}
-    units = {k: ds[k].attrs.get("units", "1") for k in spec.outputs}
+    Y = {k: data[k] for k in spec.outputs}
+    units = {k: output_meta(spec, k)[1] for k in spec.outputs}
     sens = analyze(spec.design, list(spec.factors), X, Y, second_order=spec.second_order, seed=spec.seed,
                    morris_levels=spec.morris_levels, units=units)
     sens.attrs.update({"study": spec.name, "fingerprint": spec.fingerprint, "n": spec.n,
