@@ -15,7 +15,7 @@ study:
     simply supported bridge, over speed, car-body mass, primary/secondary suspension stiffness and
     damping, bridge damping ratio and FRA irregularity class.
   design: sobol
-  n: 256                 # base samples N (power of 2): N (D + 2) = 2560 runs, about 30 s on 2 cores
+  n: 512                 # base samples N (power of 2): N (D + 2) = 5120 runs, about 45 s on 2 cores
   seed: 2022
   second_order: false
   factors:
