@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench reports clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,8 +12,19 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# the design card's Sobol study on local workers, then its report (vbi-study prints where)
 demo: $(STAMP)
-	$(BIN)/vbi-run vehicle=rail_car_10dof speed_kmh=200 solver=lagrange hydra.run.dir=outputs/demo
+	$(BIN)/vbi-study study=sobol_rail_car hydra.run.dir=outputs/demo
+
+# the thesis's Section 4.5 studies, with their reports committed under reports/<study>/
+THESIS_STUDIES := thesis_speed thesis_mass thesis_stiffness thesis_irregularities \
+	thesis_bridge_damping thesis_suspension_damping thesis_solvers
+reports: $(STAMP)
+	for s in $(THESIS_STUDIES); do \
+	  rm -rf outputs/reports/$$s reports/$$s && \
+	  $(BIN)/vbi-study study=$$s study.report=false hydra.run.dir=outputs/reports/$$s && \
+	  $(BIN)/vbi-report outputs/reports/$$s --out reports/$$s || exit 1; \
+	done
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -75,6 +75,10 @@ def _study(cfg: DictConfig) -> None:
     print(f"  store: {run_dir / 'study.zarr'}   (vbi.open_study({str(run_dir)!r}))")
     if (run_dir / SENSITIVITY).exists():
         print(f"  sensitivity: {run_dir / SENSITIVITY}")
+    if spec.report:
+        from .report import build_report
+
+        print(f"  report: {build_report(run_dir)}")
 
 
 def study() -> None:
@@ -83,3 +87,22 @@ def study() -> None:
 
     register_studies()
     _study()
+
+
+def report(argv: list[str] | None = None) -> None:
+    """``vbi-report <run dir>``: figures, report.md and report.html of a study or a run."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="vbi-report", description=report.__doc__)
+    parser.add_argument("run_dir", help="a vbi-study run dir (study.zarr) or a vbi-run dir (result.nc)")
+    parser.add_argument("--out", help="write the report here instead of into the run dir")
+    args = parser.parse_args(argv)
+    from .report import build_report
+
+    try:
+        out = build_report(args.run_dir, args.out)
+    except FileNotFoundError as exc:
+        print(f"vbi-report: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    print(f"vbi-report: {out}")
+    print(f"  markdown: {out.with_suffix('.md')}   figures: {out.parent / 'figures'}")

@@ -68,6 +68,8 @@ class StudySchema:
     write_from: str = "workers"           # workers (shared file system) | client
     progress: bool = True
     sensitivity: bool = True              # sensitivity.nc at the end (sobol, morris)
+    report: bool = True                   # vbi-study builds the report at its end (vbi-report)
+    notes: str = ""                       # text for the report (e.g. comparison with the thesis)
 
 
 @dataclass
@@ -156,6 +158,8 @@ class StudySpec:
     write_from: str
     progress: bool
     sensitivity: bool
+    report: bool = True
+    notes: str = ""
     long_names: dict = field(default_factory=dict)   # factor name -> long name
 
     @property
@@ -268,10 +272,10 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         base=base, batch_size=int(batch), workers=workers, scheduler=scheduler,
         connect_timeout=float(st.get("connect_timeout", 10.0)), write_from=write_from,
         progress=bool(st.get("progress", True)), sensitivity=bool(st.get("sensitivity", True)),
-        long_names=long_names)
+        report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names)
 
 
-RESERVED = ("sample", "time", "wheel", "dof", "parameter", "status", "error", "design_matrix")
+RESERVED = ("sample", "time", "wheel", "dof", "dof_units", "parameter", "status", "error", "design_matrix")
 
 
 def auto_batch_size(n: int) -> int:

@@ -45,14 +45,16 @@ def factor_columns(spec: StudySpec, X: np.ndarray) -> dict[str, np.ndarray]:
             for j, f in enumerate(spec.factors)}
 
 
-def history_sizes(spec: StudySpec) -> dict[str, int]:
-    """Sizes of the extra history dims (wheel, dof) from the base run's vehicle."""
-    if not spec.histories:
+def history_coords(spec: StudySpec) -> dict[str, tuple]:
+    """Coordinates of the extra history dims (wheel, dof) from the base run's vehicle."""
+    if not spec.histories or spec.model != "vbi":
         return {}
     from ..config import build_vehicle
 
     veh = build_vehicle(spec.base)
-    return {"wheel": veh.n_wheels, "dof": veh.n_dofs}
+    return {"wheel": ("wheel", np.arange(veh.n_wheels), {"units": "1", "long_name": "wheel (axle) index, 0 = leading"}),
+            "dof": ("dof", np.array(veh.dof_names, dtype=str), {"units": "1", "long_name": "vehicle degree of freedom"}),
+            "dof_units": ("dof", np.array(veh.dof_units, dtype=str), {"units": "1", "long_name": "unit of each DOF"})}
 
 
 def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Dataset:
@@ -71,7 +73,8 @@ def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Data
     data["design_matrix"] = xr.Variable(("sample", "parameter"), X, {
         "units": "1", "long_name": "design matrix in design space (level index on [0, n) for discrete factors; "
                                    "multiplier for relative factors)"})
-    sizes = history_sizes(spec)
+    hcoords = history_coords(spec)
+    sizes = {k: len(v[1]) for k, v in hcoords.items()}
     for name in (*spec.outputs, *spec.histories):
         dims, units, long_name = output_meta(spec, name)
         dims = ("sample", *dims)
@@ -85,6 +88,8 @@ def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Data
         "units": "1", "long_name": "error message of a failed sample"})
     coords = {"sample": ("sample", np.arange(n), {"units": "1", "long_name": "sample index"}),
               "parameter": ("parameter", [f.name for f in spec.factors], {"units": "1", "long_name": "factor"})}
+    needed = {d for name in spec.histories for d in output_meta(spec, name)[0]}
+    coords.update({k: v for k, v in hcoords.items() if v[0] in needed})
     if time is not None:
         coords["time"] = ("time", time, {"units": "s", "long_name": "time (first axle at the bridge entrance at 0)"})
     ds = xr.Dataset(data, coords=coords)
@@ -105,6 +110,7 @@ def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Data
         "sign_convention": SIGN_CONVENTION,
         "vbi_version": __version__,
         "git_commit": git_commit(),
+        "notes": spec.notes,
         "history_note": "histories are linearly interpolated on a common time grid; NaN after a run ends",
     })
     return ds
