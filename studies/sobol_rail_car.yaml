@@ -34,3 +34,17 @@ study:
     - peak_body_acceleration
     - peak_contact_force
     - min_contact_force
+  notes: |
+    At N = 512 (5120 runs) the total indices say: speed drives the peak deck displacement
+    (ST about 0.77) and the DAF (about 0.94), with the car-body mass second for the displacement;
+    the irregularity class drives the deck acceleration (about 0.67) and the car-body acceleration
+    (about 0.78). The suspension parameters and the bridge damping ratio, over these ranges, hardly
+    matter for any of the six outputs. The bootstrap half-widths are up to about 0.1; the
+    convergence figure shows how the estimates settle with the sample size.
+
+    Read the deck-acceleration check with the model in mind. The wheels are in rigid contact
+    with the deck (no contact spring and no loss of contact, as in the thesis), and FRA classes 4
+    to 6 are track qualities meant for 60 to 110 mph. At up to 300 km/h the wheelsets follow
+    half-metre wavelengths, so the EN-filtered deck accelerations reach tens of m/s², and a
+    negative min_contact_force marks samples where a real wheel would lift off. For speed
+    studies on a well maintained high-speed line, use a smooth track or a better class.

@@ -15,7 +15,8 @@ study:
   history_dt: 0.004
   notes: |
     The thesis does not state the damping ratio or the speed of this case; we use 2 and 5 % on
-    modes 1 and 2 (its Eq. 2.9) at 200 km/h. As in the thesis, damping mainly shortens the free
-    vibration after the car leaves and smooths the deck acceleration; the peak displacement
-    changes little. Our 10-DOF matrices are derived from the springs and dampers (the printed
+    modes 1 and 2 (its Eq. 2.9) at 200 km/h. As in the thesis, damping mainly acts on the free
+    vibration after the car leaves and on the deck acceleration (peak 0.591, 0.521, 0.460 m/s²);
+    the peak displacement changes by less than 0.5 % (8.88 to 8.92 mm: at this speed, far from
+    resonance, the response is quasi-static and damping only shifts its small dynamic part). Our 10-DOF matrices are derived from the springs and dampers (the printed
     ones have sign errors, seed-errata).

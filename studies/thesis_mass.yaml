@@ -12,7 +12,8 @@ study:
   histories: [midspan_displacement, midspan_acceleration_en, body_displacement, body_acceleration, contact_force]
   history_dt: 0.004
   notes: |
-    The thesis finds the midspan displacement doubled with the mass. With a stiff suspension and
-    a vehicle much lighter than the bridge this is the static proportionality (the DAF barely
-    moves); the response is not exactly doubled because the vehicle-to-bridge mass ratio and the
-    vehicle frequency change with the mass.
+    The thesis finds the midspan displacement doubled with the mass; we get 2.408 and 4.820 mm, a
+    factor 2.002, with the DAF unchanged at 1.092. With a stiff suspension and a vehicle much
+    lighter than the bridge this is the static proportionality; the small excess comes from the
+    changed vehicle-to-bridge mass ratio and vehicle frequency. The car-body acceleration grows by
+    a factor 2.3 (0.157 to 0.356 m/s²).

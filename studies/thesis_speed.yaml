@@ -14,7 +14,9 @@ study:
   notes: |
     The thesis reports that doubling and tripling the speed raises the peak midspan displacement
     by factors 1.1 and 1.4, the car-body displacement by 1.69 and 2, and the car-body acceleration
-    by 4.6 and 8.3. Compare with the table above.
+    by 4.6 and 8.3. We get 1.055 and 1.331 for the displacement (2.408, 2.541, 3.206 mm) and 4.9
+    and 8.5 for the car-body acceleration (0.157, 0.772, 1.329 m/s²): the same trend, within
+    about 5 %.
 
     Our bridge response follows the closed-form moving-force series (DAF within 0.3 %, see the
     README); the thesis's own midspan value at 100 km/h (2.05 mm with Lagrange, 2.07 mm with EMBS,

@@ -13,4 +13,6 @@ study:
   history_dt: 0.004
   notes: |
     The thesis does not list the stiffness values it compared; we use half, nominal and double.
-    As in the thesis, the bridge response hardly changes while the car-body acceleration does.
+    As in the thesis, the bridge response hardly changes (2.405, 2.408, 2.397 mm) while the
+    car-body acceleration does (0.182, 0.157, 0.309 m/s²): it is not monotonic in the stiffness,
+    because the vehicle frequency moves relative to the bridge frequency and the crossing time.

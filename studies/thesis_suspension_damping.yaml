@@ -15,4 +15,7 @@ study:
   history_dt: 0.004
   notes: |
     The thesis finds the car body governed by the secondary suspension and the bogies affected by
-    both; the values it doubled are not listed, so we double each of the Table 4-2 values.
+    both; the values it doubled are not listed, so we double each of the Table 4-2 values. On a
+    smooth deck at 200 km/h the effect is small: the car-body peak acceleration falls from 0.0446
+    to 0.0432 m/s² with the secondary damping doubled and barely moves with the primary, in line
+    with the thesis's reading; the bogie (see the histories) responds to both.

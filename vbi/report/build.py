@@ -208,9 +208,12 @@ def study_report(run_dir: Path, out: Path | None = None) -> Report:
         _grid_section(rep, ds, factors, outputs, base)
     else:
         rep.h("Outputs against factors")
+        n_done = int(done.sum())
+        which = "all samples" if n_done <= fg.MAX_SCATTER else \
+            f"{fg.MAX_SCATTER} of the {n_done} samples (a fixed random subset)"
         for o in outputs:
             rep.figure(fg.scatter(ds.isel(sample=np.flatnonzero(done)), o, factors), f"scatter_{o}",
-                       f"{o} against every factor, all samples")
+                       f"{o} against every factor, {which}")
     if ident.get("histories"):
         _history_section(rep, ds, factors, outputs, ident["histories"])
     return rep
@@ -277,15 +280,21 @@ def _history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: l
     for name in names:
         var = ds[name]
         units = var.attrs.get("units", "1")
+        # vehicle displacements are shown from the static position the run starts in
+        rel = name in ("body_displacement", "vehicle_displacement")
+        title = (lambda n: f"{n}, from static") if rel else (lambda n: n)
+        shift = (lambda y: y - y[..., :1]) if rel else (lambda y: y)
         if var.dims == ("sample", "time"):
-            panels.append((name, units, t, [(labels[i], var.values[i]) for i in picks]))
+            panels.append((title(name), units, t, [(labels[i], shift(var.values[i])) for i in picks]))
         elif "wheel" in var.dims:
             panels.append((f"{name} (leading wheel)", units, t, [(labels[i], var.values[i, :, 0]) for i in picks]))
         elif "dof" in var.dims:
             for j, dof in enumerate(ds.dof.values):
                 if "body" in str(dof) or str(dof) == "bogie1_bounce":   # car body (bounce, pitch), a bogie
                     u = units.split(" or ")[-1 if "pitch" in str(dof) else 0]
-                    panels.append((f"{name} {dof}", u, t, [(labels[i], var.values[i, :, j]) for i in picks]))
+                    short = name.replace("vehicle_", "")
+                    panels.append((title(f"{dof} {short}"), u, t,
+                                   [(labels[i], shift(var.values[i, :, j])) for i in picks]))
     if panels:
         rep.h("Time histories")
         rep.p(f"Histories of {how}, on the study's common time grid (NaN after a run ends).")
@@ -315,7 +324,8 @@ def run_report(run_dir: Path, out: Path | None = None) -> Report:
                                                  ("static", ds.static_midspan_displacement.values)]),
               ("midspan_acceleration_en", "m s-2", t, [("EN cut-off", ds.midspan_acceleration_en.values)])]
     if np.any(np.isfinite(ds.body_displacement.values)):
-        panels += [("body_displacement", "m", t, [("car body", ds.body_displacement.values)]),
+        body = ds.body_displacement.values
+        panels += [("body_displacement, from static", "m", t, [("car body", body - body[0])]),
                    ("body_acceleration", "m s-2", t, [("car body", ds.body_acceleration.values)])]
     dofs = list(ds.dof.values) if "dof" in ds.dims else []
     if "body_pitch" in dofs:

@@ -98,7 +98,7 @@ def convergence(sens: xr.Dataset) -> Figure:
         ax.set_xlabel("model runs")
         ax.set_ylabel("index [-]")
         ax.set_title(str(o).replace("_", " "))
-    axes[0].legend(ncol=2, fontsize=7)
+    _legend_below(fig, axes[0])
     return fig
 
 
@@ -119,9 +119,15 @@ def morris(sens: xr.Dataset) -> Figure:
     return fig
 
 
+MAX_SCATTER = 1500   # points drawn per panel: beyond this a scatter shows no more, only costs bytes
+
+
 @styled
 def scatter(ds: xr.Dataset, output: str, factors: list[str]) -> Figure:
-    """One output against each factor over all samples."""
+    """One output against each factor (at most MAX_SCATTER samples, a fixed random subset)."""
+    if ds.sizes["sample"] > MAX_SCATTER:
+        keep = np.sort(np.random.default_rng(0).choice(ds.sizes["sample"], MAX_SCATTER, replace=False))
+        ds = ds.isel(sample=keep)
     fig, axes = new_figure(len(factors), ncols=4, height=1.9)
     ys, yu = display(ds[output].attrs.get("units", "1"))
     y = ds[output].values * ys
@@ -129,7 +135,8 @@ def scatter(ds: xr.Dataset, output: str, factors: list[str]) -> Figure:
         xs, _ = display(ds[f].attrs.get("units", "1"))
         xv = ds[f].values
         xv = xv * xs if xv.dtype.kind in "fi" else xv
-        ax.scatter(xv, y, s=2, alpha=0.35, rasterized=True, color="#4c72b0")
+        # opaque dots: a few colours compress far better than alpha-blended ones
+        ax.scatter(xv, y, s=1.5, linewidths=0, rasterized=True, color="#4c72b0")
         ax.set_xlabel(label(f, ds[f].attrs.get("units", "1"), wrap=True))
     for ax in axes[::4]:
         ax.set_ylabel(label(output, ds[output].attrs.get("units", "1")))
@@ -162,7 +169,7 @@ def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: 
         ax.set_xlabel(label(factor, ds[factor].attrs.get("units", "1")))
         ax.set_ylabel(label(out, ds[out].attrs.get("units", "1")))
     if len(groups) > 1:
-        axes[0].legend(fontsize=7)
+        _legend_below(fig, axes[0])
     return fig
 
 
@@ -182,7 +189,14 @@ def histories(panels: list[tuple[str, str, np.ndarray, list[tuple[str, np.ndarra
             # dashes and thinning lines keep coinciding curves (e.g. coupled and lagrange) visible
             ax.plot(t, np.asarray(y) * s, label=name, ls=LINESTYLES[k % 4], lw=1.6 - 0.25 * (k % 4))
         ax.set_xlabel("time [s]")
-        ax.set_ylabel(label(title, units))
+        ax.set_title(title.replace("_", " "))
+        ax.set_ylabel(f"[{display(units)[1] or '-'}]")
     if len(panels[0][3]) > 1:
-        axes[0].legend(fontsize=7)
+        _legend_below(fig, axes[0])
     return fig
+
+
+def _legend_below(fig: Figure, ax) -> None:
+    """One legend for all panels, under them (a legend inside a panel hides data)."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=7)

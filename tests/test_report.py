@@ -1,0 +1,154 @@
+"""Reports: figures exist and are images, the report names every factor and output, the HTML
+is self-contained (parsed with html.parser), and the engineering checks count correctly."""
+import base64
+import json
+import subprocess
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+import vbi
+from conftest import BIN
+from test_study import ISHIGAMI_STUDY, _spec, studies  # noqa: F401  (fixture)
+from vbi.report import build_report
+from vbi.report.build import resonance_speeds
+from vbi.report.checks import engineering_checks, phi2
+from vbi.study import run_study
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+class _Images(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.srcs, self.links = [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.srcs.append(a.get("src", ""))
+        if tag in ("link", "script") or (tag == "a" and a.get("href", "").startswith("http")):
+            self.links.append(tag)
+
+
+def _check_html(path):
+    p = _Images()
+    p.feed(path.read_text())
+    assert p.srcs and not p.links
+    for src in p.srcs:
+        assert src.startswith("data:image/png;base64,")
+        assert base64.b64decode(src.split(",", 1)[1]).startswith(PNG)
+    return len(p.srcs)
+
+
+def _check_figures(folder):
+    pngs = sorted((folder / "figures").glob("*.png"))
+    assert pngs
+    for png in pngs:
+        assert png.read_bytes().startswith(PNG) and png.stat().st_size > 5000
+        svg = png.with_suffix(".svg")
+        assert svg.exists() and b"<svg" in svg.read_bytes()[:2000]
+    return {p.stem for p in pngs}
+
+
+@pytest.fixture(scope="module")
+def sobol_run(dask_cluster, tmp_path_factory):
+    d = tmp_path_factory.mktemp("sobol_report")
+    run_study(_spec("sobol_rail_car", "study.n=4", scheduler=dask_cluster), d)
+    return d
+
+
+def test_sobol_study_report(sobol_run):
+    html = build_report(sobol_run)
+    assert html == sobol_run / "report.html"
+    names = _check_figures(sobol_run)
+    ds = vbi.open_study(sobol_run)
+    outputs = json.loads(ds.attrs["study_config"])["outputs"]
+    assert {"sobol_indices", "sobol_convergence", *(f"scatter_{o}" for o in outputs)} <= names
+    assert _check_html(html) == len(names)
+    md = (sobol_run / "report.md").read_text()
+    for name in [*ds.parameter.values, *outputs]:
+        assert f"`{name}`" in md
+    # the checks count the samples above each limit
+    deck = ds.peak_midspan_acceleration.values
+    assert f"{int(np.sum(deck > 3.5))} / {deck.size} ({np.mean(deck > 3.5):.1%})" in md
+    assert "comfort: acceptable" in md and "EN 1991-2 Φ₂" in md
+    assert "km/h" in md and "0.8 … 1.2 × base value" in md
+
+
+def test_grid_report_with_histories_and_resonances(studies, dask_cluster, tmp_path):  # noqa: F811
+    name = studies("grid_rail", """\
+# @package _global_
+defaults:
+  - override /vehicle: rail_car_10dof
+study:
+  design: grid
+  factors:
+    speed_kmh: {key: speed_kmh, levels: [140.0, 160.0, 180.0]}
+    bridge_damping_ratio: {key: bridge.damping_ratio, levels: [0.0, 0.02]}
+  outputs: [peak_midspan_displacement, daf, peak_body_acceleration]
+  histories: [midspan_displacement, body_acceleration, vehicle_displacement, contact_force]
+  history_dt: 0.005
+  notes: |
+    A note paragraph.
+
+    A second one.
+""")
+    run_study(_spec(name, scheduler=dask_cluster), tmp_path)
+    build_report(tmp_path)
+    names = _check_figures(tmp_path)
+    assert {"response_vs_speed_kmh", "response_vs_bridge_damping_ratio", "histories_1"} <= names
+    md = (tmp_path / "report.md").read_text()
+    assert "resonance speeds" in md and "A second one." in md and "body_pitch" in md
+    _check_html(tmp_path / "report.html")
+
+
+def test_resonance_speeds_of_the_rail_car():
+    cfg = vbi.compose(["vehicle=rail_car_10dof"])
+    from omegaconf import OmegaConf
+    plain = OmegaConf.to_container(cfg)
+    f1 = 4.7779   # thesis bridge (references.md: 4.77785 Hz)
+    res = dict(resonance_speeds(plain, (50, 350)))
+    np.testing.assert_allclose(res["f1·D/1"], 3.6 * f1 * 17.75, rtol=1e-4)
+    np.testing.assert_allclose(res["f1·D/2"], 3.6 * f1 * 17.75 / 2, rtol=1e-4)
+    np.testing.assert_allclose(res["f1·d/1"], 3.6 * f1 * 3.0, rtol=1e-4)      # the bogie wheelbase
+    assert set(dict(resonance_speeds(plain, (70, 350)))) == {"f1·D/1", "f1·D/2", "f1·D/3", "f1·D/4"}
+    assert resonance_speeds(OmegaConf.to_container(vbi.compose([])), (50, 350)) == []   # one axle
+
+
+def test_run_report(tmp_path):
+    ds = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
+    ds.to_netcdf(tmp_path / "result.nc", engine="h5netcdf")
+    r = subprocess.run([str(BIN / "vbi-report"), str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert _check_figures(tmp_path) == {"histories"}
+    md = (tmp_path / "report.md").read_text()
+    assert "`daf`" in md and "deck acceleration" in md and f"{float(ds.daf):.4g}" in md
+    _check_html(tmp_path / "report.html")
+
+
+def test_morris_report_with_a_python_model(studies, dask_cluster, tmp_path):  # noqa: F811
+    name = studies("ishigami_morris", ISHIGAMI_STUDY.format(n=20).replace("design: sobol", "design: morris"))
+    run_study(_spec(name, scheduler=dask_cluster), tmp_path)
+    build_report(tmp_path)
+    assert {"morris", "scatter_y"} <= _check_figures(tmp_path)
+    assert "None of the checked outputs" in (tmp_path / "report.md").read_text()
+
+
+def test_report_of_an_empty_dir_exits_2(tmp_path):
+    r = subprocess.run([str(BIN / "vbi-report"), str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "neither study.zarr nor result.nc" in r.stderr
+
+
+def test_checks_count_and_phi2():
+    np.testing.assert_allclose(phi2([25.0]), 1.44 / (5 - 0.2) + 0.82)
+    assert phi2([2.0]) == 1.67 and phi2([200.0]) == 1.0          # clamped to [1.00, 1.67]
+    np.testing.assert_allclose(phi2([25.0, 25.0]), 1.44 / (np.sqrt(30) - 0.2) + 0.82)
+    checks = engineering_checks({"peak_midspan_acceleration": np.array([1.0, 4.0, 6.0, np.nan]),
+                                 "peak_body_acceleration": np.array([0.5, 1.1, 2.5, 1.2])}, [25.0])
+    by = {c.criterion: c for c in checks}
+    assert (by["EN 1990 A2, ballasted track"].n_fail, by["EN 1990 A2, ballasted track"].n) == (2, 3)
+    assert by["EN 1990 A2, direct fastening"].n_fail == 1
+    assert [by[f"comfort: {k}"].n_fail for k in ("very good", "good", "acceptable")] == [3, 1, 1]
+    assert by["comfort: good"].share == 0.25
