@@ -305,3 +305,11 @@ def test_study_multirun_on_the_dask_launcher(tmp_path):
         assert set(ds.status.values) == {DONE} and ds.sizes["sample"] == 20
     a, b = (runs[k].peak_midspan_displacement.values for k in sorted(runs))
     np.testing.assert_allclose(a, b, rtol=2e-3)     # coupled and lagrange agree (issue #2: <= 0.02 %)
+
+
+def test_client_side_writes_give_the_same_store(studies, dask_cluster, tmp_path):
+    """``study.write_from=client`` (workers without the run dir's file system) stores the same bytes."""
+    name = studies("ishigami", ISHIGAMI_STUDY.format(n=16))
+    run_study(_spec(name, scheduler=dask_cluster), tmp_path / "workers")
+    run_study(_spec(name, "study.write_from=client", scheduler=dask_cluster), tmp_path / "client")
+    assert _store_bytes(tmp_path / "client" / STORE) == _store_bytes(tmp_path / "workers" / STORE)
