@@ -24,7 +24,8 @@ from ..results import result_arrays
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
 from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
-from .store import DONE, FAILED, STORE, check_existing, create, factor_columns, read_region, template, write_region
+from .store import (DONE, FAILED, STORE, check_existing, create, factor_columns, history_coords, read_region,
+                    template, write_region)
 
 log = logging.getLogger("vbi.study")
 SENSITIVITY = "sensitivity.nc"
@@ -38,6 +39,12 @@ class _Evaluator:
         self.spec = spec
         self.time = time_grid
         self.fn = python_model(spec.model) if spec.model != "vbi" else None
+        sizes = {k: len(v[1]) for k, v in history_coords(spec).items()}
+        if time_grid is not None:
+            sizes["time"] = time_grid.size
+        # per-sample shape of every stored variable (as in the store's template)
+        self.shapes = {k: tuple(sizes[d] for d in output_meta(spec, k)[0])
+                       for k in (*spec.outputs, *spec.histories)}
 
     def __call__(self, values: dict) -> dict[str, np.ndarray]:
         spec = self.spec
@@ -92,6 +99,8 @@ def run_batch(spec: StudySpec, start: int, X: np.ndarray, time_grid: np.ndarray 
         old = read_region(Path(path), [*names, "status", "error"], start, start + n)
         status[:] = np.where(old["status"] == DONE, DONE, 0)
         arrays = {k: old[k].astype(float) for k in names}
+    else:
+        arrays = {k: np.full((n, *shape), np.nan) for k, shape in ev.shapes.items()}
     todo = np.flatnonzero(status != DONE)
     for i in todo:
         values = {f: cols[f.name][i] for f in spec.factors}
@@ -101,18 +110,11 @@ def run_batch(spec: StudySpec, start: int, X: np.ndarray, time_grid: np.ndarray 
             status[i] = FAILED
             errors[i] = f"{type(exc).__name__}: {exc}"[:ERROR_CHARS]
             for k in names:
-                if k in arrays:
-                    arrays[k][i] = np.nan
+                arrays[k][i] = np.nan
             continue
         for k in names:
-            if k not in arrays:
-                arrays[k] = np.full((n, *np.shape(res[k])), np.nan)
             arrays[k][i] = res[k]
         status[i] = DONE
-    if not arrays:  # every sample failed before any shape was known
-        arrays = {k: np.full((n,), np.nan) for k in spec.outputs}
-        if spec.histories:
-            raise RuntimeError(f"all samples of batch {start}.. failed: {errors[0]}")
     summary = {"start": start, "n": n, "computed": int(todo.size), "failed": int(np.sum(status == FAILED)),
                "errors": [(int(start + i), str(errors[i])) for i in np.flatnonzero(status == FAILED)][:3]}
     if path is not None:
