@@ -313,3 +313,12 @@ def test_client_side_writes_give_the_same_store(studies, dask_cluster, tmp_path)
     run_study(_spec(name, scheduler=dask_cluster), tmp_path / "workers")
     run_study(_spec(name, "study.write_from=client", scheduler=dask_cluster), tmp_path / "client")
     assert _store_bytes(tmp_path / "client" / STORE) == _store_bytes(tmp_path / "workers" / STORE)
+
+
+def test_unreadable_study_file_is_named(tmp_path):
+    (tmp_path / "broken.yaml").write_text("study: {design: sobol\n")
+    env = {**os.environ, "VBI_STUDY_PATH": str(tmp_path)}
+    r = subprocess.run([str(BIN / "vbi-study"), "study=broken"], capture_output=True, text=True, timeout=60,
+                       env=env, cwd=tmp_path)
+    assert r.returncode == 2 and "broken.yaml: not a readable study file" in r.stderr
+    assert "Traceback" not in r.stderr

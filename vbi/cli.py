@@ -85,7 +85,11 @@ def study() -> None:
     """``vbi-study study=<name>``: run or resume a parametric study in the Hydra run dir."""
     from .study import register_studies
 
-    register_studies()
+    try:
+        register_studies()
+    except ConfigError as exc:
+        print(f"vbi-study: error: {exc}", file=sys.stderr)
+        sys.exit(2)
     _study()
 
 

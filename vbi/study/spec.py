@@ -104,7 +104,10 @@ def register_studies() -> list[str]:
         for path in sorted(d.glob("*.yaml")):
             if path.stem in names:
                 continue
-            node = OmegaConf.load(path)
+            try:
+                node = OmegaConf.load(path)
+            except Exception as exc:  # noqa: BLE001 - YAML and OmegaConf raise many kinds
+                raise ConfigError(f"{path}: not a readable study file ({type(exc).__name__}: {exc})") from None
             cs.store(group="study", name=path.stem, node=node, package="_global_")
             names.append(path.stem)
     return names
