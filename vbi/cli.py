@@ -72,7 +72,7 @@ def _study(cfg: DictConfig) -> None:
     status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
     print(f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
           f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)")
-    print(f"  store: {run_dir / 'study.zarr'}   (vbi.open_study({str(run_dir)!r}))")
+    print(f"  store: {run_dir / STORE}   (vbi.open_study({str(run_dir)!r}))")
     if (run_dir / SENSITIVITY).exists():
         print(f"  sensitivity: {run_dir / SENSITIVITY}")
     if spec.report:

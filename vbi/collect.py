@@ -23,6 +23,8 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from .results import resample
+
 RESULT_NAME = "result.nc"
 DEFAULT_OUT = "collected.nc"
 ENGINE = "h5netcdf"
@@ -220,8 +222,7 @@ def _add_histories(out: xr.Dataset, runs: list[_Run], history_dt: float | None,
         for i, r in enumerate(runs):
             if name in r.histories:
                 # NaN outside each run's own time span: shorter runs are padded, not extrapolated
-                data[i] = np.interp(grid, r.time, r.histories[name].astype(float),
-                                    left=np.nan, right=np.nan)
+                data[i] = resample(r.time, r.histories[name].astype(float), grid)
         out[name] = xr.Variable(("run", "time"), data, attrs.get(name, {}))
     out.attrs["history_dt"] = dt
 

@@ -60,7 +60,20 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
 
     Example: ``vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"])``.
     """
-    from hydra import compose as hydra_compose
+    try:
+        cfg = hydra_compose("config", overrides)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}\nAvailable presets: {available_presets()}") from None
+    cfg = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    cfg.pop("hydra", None)
+    return cfg
+
+
+def hydra_compose(config_name: str, overrides: list[str] | None = None,
+                  return_hydra_config: bool = False) -> DictConfig:
+    """Compose ``conf/<config_name>.yaml`` with Hydra outside an app; a Hydra error (unknown
+    preset, malformed override, wrong type) becomes a :class:`ConfigError`."""
+    from hydra import compose as _compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
@@ -69,12 +82,10 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
         GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
-    except HydraException as exc:  # unknown preset / malformed override / wrong type
-        raise ConfigError(f"{hydra_message(exc)}\nAvailable presets: {available_presets()}") from None
-    cfg = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
-    cfg.pop("hydra", None)
-    return cfg
+            return _compose(config_name=config_name, overrides=list(overrides or []),
+                            return_hydra_config=return_hydra_config)
+    except HydraException as exc:
+        raise ConfigError(hydra_message(exc)) from None
 
 
 def hydra_message(exc: Exception) -> str:

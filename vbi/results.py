@@ -123,6 +123,15 @@ def result_arrays(system: System, h: Histories) -> dict[str, np.ndarray]:
     return {name: np.asarray(val) for name, val in out.items()}
 
 
+def resample(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """A history ``y`` (time first, any trailing dims) linearly interpolated onto ``grid``, NaN
+    outside the run's own time span (the common grids of studies and collected runs)."""
+    y2 = y.reshape(t.size, -1)
+    out = np.stack([np.interp(grid, t, y2[:, j], left=np.nan, right=np.nan) for j in range(y2.shape[1])],
+                   axis=-1)
+    return out.reshape(grid.size, *y.shape[1:])
+
+
 def variable(name: str, data, **attrs) -> xr.Variable:
     """An ``xarray.Variable`` for a registered result name, with its dims, units and long_name."""
     dims, units, long_name = VARIABLES[name]
@@ -140,8 +149,6 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Da
     data = {}
     for name, arr in arrays.items():
         extra = {"comment": _COMMENTS[name]} if name in _COMMENTS else {}
-        if name in ("bridge_frequency",):
-            arr = arr[: min(6, br.freqs.size)]
         data[name] = variable(name, arr, **extra)
     coords = {
         "time": _var("time", system.t, "s", "time"),

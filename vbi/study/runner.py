@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import ConfigError, run_duration
-from ..results import result_arrays
+from ..results import resample, result_arrays
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
 from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
@@ -58,7 +58,7 @@ class _Evaluator:
         arrays = result_arrays(system, hist)
         out = {k: arrays[k] for k in spec.outputs}
         for k in spec.histories:
-            out[k] = _resample(system.t, arrays[k], self.time)
+            out[k] = resample(system.t, arrays[k], self.time)
         return out
 
 
@@ -72,13 +72,6 @@ def _evaluator(spec: StudySpec, time_grid: np.ndarray | None) -> _Evaluator:
     if ev is None:
         ev = _EVALUATORS[spec.fingerprint] = _Evaluator(spec, time_grid)
     return ev
-
-
-def _resample(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """Linear interpolation onto the study's grid, NaN after the run ends."""
-    y2 = y.reshape(t.size, -1)
-    out = np.stack([np.interp(grid, t, y2[:, j], right=np.nan) for j in range(y2.shape[1])], axis=-1)
-    return out.reshape(grid.size, *y.shape[1:])
 
 
 def run_batch(spec: StudySpec, start: int, X: np.ndarray, time_grid: np.ndarray | None,

@@ -73,7 +73,7 @@ def analyze(design: str, factors: list[Factor], X: np.ndarray, Y: dict[str, np.n
                               ("S2_conf", f"second-order Sobol index, {CONF_LEVEL:.0%} confidence half-width")):
                 ds[key] = (("output", "parameter", "parameter_2"), np.array([res[o][key] for o in outs]),
                            {"units": "1", "long_name": long})
-        conv = convergence(factors, Y, second_order=second_order, seed=seed)
+        conv = convergence(factors, Y, second_order=second_order, seed=seed, full=res)
         ds = ds.merge(conv)
     elif design == "morris":
         from SALib.analyze import morris
@@ -103,8 +103,12 @@ def nested_sizes(n: int, min_n: int = 8) -> list[int]:
 
 
 def convergence(factors: list[Factor], Y: dict[str, np.ndarray], *, second_order: bool = False,
-                seed: int = 0, min_n: int = 8) -> xr.Dataset:
-    """Sobol indices re-estimated on nested prefixes of the design (dim ``n_base``)."""
+                seed: int = 0, min_n: int = 8, full: dict | None = None) -> xr.Dataset:
+    """Sobol indices re-estimated on nested prefixes of the design (dim ``n_base``).
+
+    ``full``: SALib results of the whole design per output, if already computed (reused for
+    the last row instead of analysing the whole design again).
+    """
     prob = problem(factors)
     d = len(factors)
     rows = 2 * d + 2 if second_order else d + 2
@@ -117,7 +121,7 @@ def convergence(factors: list[Factor], Y: dict[str, np.ndarray], *, second_order
             y = Y[o][: m * rows]
             if np.ptp(y) <= 0:
                 continue
-            res = _sobol(prob, y, second_order, seed)
+            res = full[o] if full is not None and m == n else _sobol(prob, y, second_order, seed)
             for k in data:
                 data[k][i, j] = res[k]
     long = {"S1": "first-order Sobol index", "ST": "total-order Sobol index"}

@@ -20,7 +20,7 @@ from typing import Any, Callable, Dict, List, Optional
 
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from ..config import CONF_DIR, ConfigError, RunSchema, _get, build_system, hydra_message
+from ..config import CONF_DIR, ConfigError, RunSchema, _get, build_system, hydra_compose
 from ..results import HISTORIES, SCALARS, VARIABLES
 from .design import DESIGNS, Factor, n_samples
 
@@ -115,19 +115,8 @@ def register_studies() -> list[str]:
 
 def compose_study(name: str, overrides: list[str] | None = None) -> DictConfig:
     """Compose ``vbi-study``'s configuration for study ``name`` in Python (as the CLI does)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import HydraException
-
     register_studies()
-    if GlobalHydra.instance().is_initialized():
-        GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            cfg = compose(config_name="study", overrides=[f"study={name}", *(overrides or [])],
-                          return_hydra_config=True)
-    except HydraException as exc:
-        raise ConfigError(hydra_message(exc)) from None
+    cfg = hydra_compose("study", [f"study={name}", *(overrides or [])], return_hydra_config=True)
     from hydra.core.hydra_config import HydraConfig
 
     HydraConfig.instance().set_config(cfg)   # resolves ${hydra:runtime.choices.study}
