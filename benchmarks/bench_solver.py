@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 import vbi
-from vbi.config import build_system
+from vbi.system import build_system
 from vbi.solvers import solve
 
 CASE = ["vehicle=rail_car_10dof", "speed_kmh=200", "bridge=thesis_25m"]

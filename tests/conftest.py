@@ -1,4 +1,4 @@
-"""Shared fixtures: configuration composition is tested here once and reused."""
+"""Shared fixtures and reference values of the test suite."""
 import os
 import socket
 import subprocess
@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 
 import vbi  # noqa: E402
 
-# The thesis beam (Table 4-3) and its closed-form values (shared/docs/references.md)
+# The thesis beam (Table 4-3) and its closed-form values (docs/references.md)
 L, E, I, MASS = 25.0, 2.87e9, 2.9, 2303.0
 EI = E * I
 F1 = (np.pi / (2 * L**2)) * np.sqrt(EI / MASS)   # 4.77785 Hz
@@ -27,23 +27,6 @@ def run():
     def _run(*overrides):
         return vbi.simulate(vbi.compose(list(overrides)))
     return _run
-
-
-def test_default_config_composes():
-    cfg = vbi.compose([])
-    assert cfg.bridge.name == "thesis_25m"
-    assert cfg.vehicle.type == "sprung_mass"
-    assert cfg.track.type == "smooth"
-    assert cfg.solver.name == "lagrange"
-    assert cfg.speed_kmh == 100.0
-
-
-@pytest.mark.parametrize("group,preset", [("vehicle", "rail_car_10dof"), ("vehicle", "moving_force"),
-                                          ("vehicle", "generic"), ("track", "class4"), ("solver", "embs"),
-                                          ("bridge", "continuous_2x25m")])
-def test_presets_compose(group, preset):
-    cfg = vbi.compose([f"{group}={preset}"])
-    assert cfg[group] is not None
 
 
 # ------------------------------------------------------------------------------ studies
@@ -101,12 +84,14 @@ def dask_cluster(tmp_path_factory, study_env):
         logs.close()
 
 
-def test_every_shipped_study_composes_and_validates():
-    from vbi.study import compose_study, load_study
-    from vbi.study.spec import STUDIES_DIR
+@pytest.fixture()
+def studies(tmp_path, monkeypatch):
+    """``studies(name, text)``: write a study file where vbi-study looks ($VBI_STUDY_PATH)."""
+    d = tmp_path / "studies"
+    d.mkdir()
+    monkeypatch.setenv("VBI_STUDY_PATH", str(d))
 
-    names = sorted(p.stem for p in STUDIES_DIR.glob("*.yaml"))
-    assert "sobol_rail_car" in names
-    for name in names:
-        spec = load_study(compose_study(name))
-        assert spec.name == name and spec.n_samples > 0
+    def _write(name, text):
+        (d / f"{name}.yaml").write_text(text)
+        return name
+    return _write

@@ -4,8 +4,9 @@ import pytest
 from conftest import EI, F1, L, MASS, P_SPRUNG
 
 import vbi
-from vbi.bridge import build_beam, hermite, make_bridge_model, rayleigh_coefficients
-from vbi.config import build_system
+from vbi.bridge import rayleigh_coefficients
+from vbi.bridge.beam import build_beam, hermite, make_bridge_model
+from vbi.system import build_system
 
 
 def static_midspan(beam, x_load, P=1.0, x_out=None):

@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 import vbi
-from vbi.config import ConfigError
+from vbi import ConfigError
 
 BAD = [
     (["vehicle.body_mass=-1"], "vehicle.body_mass"),

@@ -5,7 +5,7 @@ from conftest import EI, F1, L, MASS, P_SPRUNG
 
 import vbi
 from vbi.analytic import moving_force_deflection
-from vbi.config import build_system
+from vbi.system import build_system
 from vbi.newmark import integrate_linear
 from vbi.solvers import solve
 

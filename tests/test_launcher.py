@@ -75,13 +75,25 @@ def test_dask_launcher_runs_the_jobs_like_the_basic_launcher(dask_sweep, basic_s
         assert ours.attrs["config"] == basic.attrs["config"]
 
 
+UNSTABLE = ["vehicle=generic", "vehicle.damping=[[-5e6,5e6],[5e6,-5e6]]"]   # valid keys, diverging state
+
+
 def test_failed_job_surfaces_with_its_exit_status(tmp_path):
-    # vbi-run exits 2 on a config error; the basic launcher ends the sweep with that status
-    proc = _script("vbi-run", "-m", "hydra/launcher=dask", "hydra.launcher.n_workers=1",
-                   "vehicle.body_mass=-1", f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    # a job that fails while running exits 2; the launcher ends the sweep with that status
+    proc = _script("vbi-run", "-m", "hydra/launcher=dask", "hydra.launcher.n_workers=1", *UNSTABLE,
+                   f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
     assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert "Error executing job with overrides: ['vehicle.body_mass=-1']" in proc.stderr
+    assert "Error executing job with overrides: ['vehicle=generic'" in proc.stderr
+    assert "the state became non-finite" in proc.stderr
     assert not (tmp_path / "sweep" / "0" / "result.nc").exists()
+
+
+def test_config_error_in_a_sweep_stops_before_any_job(tmp_path):
+    proc = _script("vbi-run", "-m", "hydra/launcher=dask", "speed_kmh=100,-5", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+                   cwd=tmp_path)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert proc.stderr.strip() == "vbi-run: error: speed_kmh = -5.0: must be a number > 0 and <= 1500.0"
+    assert not (tmp_path / "sweep").exists()
 
 
 def test_unreachable_scheduler_names_the_address(tmp_path):

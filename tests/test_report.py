@@ -10,7 +10,7 @@ import pytest
 
 import vbi
 from conftest import BIN
-from test_study import ISHIGAMI_STUDY, _spec, studies  # noqa: F401  (fixture)
+from test_study import ISHIGAMI_STUDY, _spec
 from vbi.report import build_report
 from vbi.report.build import resonance_speeds
 from vbi.report.checks import engineering_checks, phi2

@@ -20,7 +20,7 @@ import zarr
 import vbi
 from conftest import BIN, TESTS_DIR, free_port
 from study_models import ishigami  # noqa: F401  (importable by the workers via PYTHONPATH)
-from vbi.config import ConfigError
+from vbi import ConfigError
 from vbi.study import compose_study, load_study, run_study
 from vbi.study.store import DONE, FAILED, STORE
 
@@ -65,19 +65,6 @@ study:
 """
 
 
-@pytest.fixture()
-def studies(tmp_path, monkeypatch):
-    """``studies(name, text)``: write a study file where vbi-study looks ($VBI_STUDY_PATH)."""
-    d = tmp_path / "studies"
-    d.mkdir()
-    monkeypatch.setenv("VBI_STUDY_PATH", str(d))
-
-    def _write(name, text):
-        (d / f"{name}.yaml").write_text(text)
-        return name
-    return _write
-
-
 def _spec(name, *overrides, scheduler=None):
     extra = [f"study.scheduler={scheduler}"] if scheduler else []
     return load_study(compose_study(name, [*overrides, *extra, "study.progress=false"]))
@@ -108,9 +95,9 @@ def test_sobol_rail_car_has_the_design_card_factors():
 def test_overrides_are_typed():
     cfg = compose_study("sobol_rail_car", ["speed_kmh=10", "study.n=64"])
     assert isinstance(cfg.speed_kmh, float) and cfg.speed_kmh == 10.0
-    with pytest.raises(ConfigError, match=r"study.n=6.5.*could not be converted to Integer"):
+    with pytest.raises(ConfigError, match=r"study.n: .*6.5.*could not be converted to Integer"):
         compose_study("sobol_rail_car", ["study.n=6.5"])
-    with pytest.raises(ConfigError, match=r"speed_kmh=fast.*Float"):
+    with pytest.raises(ConfigError, match=r"speed_kmh: Value 'fast'.*Float"):
         compose_study("sobol_rail_car", ["speed_kmh=fast"])
 
 
@@ -150,7 +137,8 @@ def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
     spec = _spec(studies("grid_sprung", GRID_STUDY), scheduler=dask_cluster)
     ds = run_study(spec, tmp_path)
     assert ds.sizes["sample"] == 2 * 2 * 2 and set(ds.status.values) == {DONE}
-    assert isinstance(ds.daf.data, __import__("dask").array.Array)     # opened lazily
+    # per-sample values are loaded (selection and groupby work), the factors are coordinates
+    assert isinstance(ds.daf.data, np.ndarray) and "speed_kmh" in ds.coords and "stiffness" in ds.coords
     for var in [*ds.data_vars.values(), *ds.coords.values()]:
         assert var.attrs.get("units") and var.attrs.get("long_name"), var.name
     assert ds.speed_kmh.attrs["units"] == "km/h" and ds.stiffness.attrs["units"] == "N m-1"
@@ -213,8 +201,8 @@ def test_model_parts_are_built_once_per_worker(dask_cluster, tmp_path):
     from distributed import Client
 
     def cache():
-        from vbi import config
-        return config._beam.cache_info().misses, config._reduced_bridge.cache_info().misses
+        from vbi.bridge import beam
+        return beam._beam.cache_info().misses, beam._reduced.cache_info().misses
 
     with Client(dask_cluster) as c:
         before = c.run(cache)
@@ -300,7 +288,8 @@ def test_study_multirun_on_the_dask_launcher(tmp_path):
                        capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     runs = {p.parent.name: vbi.open_study(p.parent) for p in tmp_path.glob("*/study.zarr")}
-    assert sorted(runs) == ["solver=coupled,study.n=2", "solver=lagrange,study.n=2"]
+    assert sorted(runs) == ["solver=coupled,study.n=2,study=sobol_rail_car",
+                            "solver=lagrange,study.n=2,study=sobol_rail_car"]
     for ds in runs.values():
         assert set(ds.status.values) == {DONE} and ds.sizes["sample"] == 20
     a, b = (runs[k].peak_midspan_displacement.values for k in sorted(runs))

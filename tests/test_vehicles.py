@@ -2,8 +2,11 @@
 import numpy as np
 import pytest
 
-from vbi.config import vehicle_max_frequency
-from vbi.vehicles import GRAVITY, generic, rail_car_10dof, sprung_mass
+from vbi.discretisation import vehicle_max_frequency
+from vbi.vehicles import GRAVITY
+from vbi.vehicles.generic import generic
+from vbi.vehicles.rail_car_10dof import rail_car_10dof
+from vbi.vehicles.sprung_mass import sprung_mass
 
 
 def rigid_modes_10dof(lc=8.875, lt=1.5):

@@ -4,13 +4,12 @@ from __future__ import annotations
 import json
 
 import xarray as xr
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from . import __version__
-from .config import build_system
 from .results import to_dataset
 from .solvers import Histories, solve
-from .system import System
+from .system import System, build_system, plain
 
 
 def simulate(cfg: DictConfig | dict) -> xr.Dataset:
@@ -18,18 +17,19 @@ def simulate(cfg: DictConfig | dict) -> xr.Dataset:
 
     Parameters
     ----------
-    cfg : a configuration from :func:`vbi.compose` (or any DictConfig / dict with the same keys).
+    cfg : a configuration from :func:`vbi.compose` (or any DictConfig / dict with the same keys;
+        every key must be known: a typo raises).
 
     Raises
     ------
     vbi.ConfigError : for an invalid configuration (the message names the key).
     FloatingPointError : if the state becomes non-finite.
     """
-    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
-    system, hist = run(plain)
+    cfg = plain(cfg)
+    system, hist = run(cfg)
     return to_dataset(system, hist, {
-        "solver": plain["solver"]["name"],
-        "config": json.dumps(plain),       # the resolved configuration (JSON: cheap to write)
+        "solver": cfg["solver"]["name"],
+        "config": json.dumps(cfg),       # the resolved configuration (JSON: cheap to write)
         "vbi_version": __version__,
     })
 

@@ -2,17 +2,105 @@
 
 Bridge (generalised coordinates), vehicle matrices, the time grid, the contact geometry of every
 wheel at every step, the irregularity under every wheel and the vehicle's initial static state.
+
+The data path is ``validate(cfg) -> RunParts`` (every key checked, each model built by its
+registry, nothing time-dependent) and ``build_system(cfg) -> System`` (the discretisation
+policy applied, the bridge resolved up to f_max, the time grid and contact tables built).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+from omegaconf import DictConfig, OmegaConf
 
-from .bridge import BridgeModel
+from . import discretisation
+from .bridge import BRIDGES, BridgeModel, build_bridge
 from .contact import ContactGeometry, geometry
 from .newmark import coefficients
-from .vehicles import Vehicle
+from .solvers import SOLVERS
+from .track import PROFILES, Profile, build_profile
+from .validate import ConfigError, Node, check_keys
+from .vehicles import VEHICLES, Vehicle, build_vehicle
+
+RUN_KEYS = ("speed_kmh", "bridge", "vehicle", "track", "solver")
+GROUPS = {"bridge": BRIDGES, "vehicle": VEHICLES, "track": PROFILES, "solver": SOLVERS}
+MAX_SPEED_KMH = 1500.0
+
+
+@dataclass(frozen=True)
+class RunParts:
+    """The validated parts of a run, before its time grid: what solvers' ``check`` hooks see."""
+
+    speed: float                 # [m/s]
+    solver: str
+    beta: float
+    gamma: float
+    dt: float | None             # the user's time step, None = auto
+    free_vibration: float | None  # the user's free-vibration tail, None = auto
+    coarse: BridgeModel          # coarse bridge model: f1 and the EN cut-off
+    vehicle: Vehicle
+    profile: Profile
+
+
+def plain(cfg: DictConfig | dict) -> dict:
+    """A resolved plain-dict copy of a configuration (fast lookups, no OmegaConf nodes)."""
+    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+
+
+def check_run_keys(cfg: dict, extra: tuple[str, ...] = ()) -> None:
+    """Every key of a plain run configuration (``extra``: more top-level keys, such as
+    ``study``) must be known to the models it names; ConfigError naming the first unknown key
+    and the closest valid one otherwise."""
+    if not isinstance(cfg, dict):
+        raise ConfigError(f"a run configuration must be a mapping of keys, not {type(cfg).__name__}")
+    check_keys(cfg, (*RUN_KEYS, *extra), "", "a run configuration")
+    for group, registry in GROUPS.items():
+        registry.select(Node(cfg.get(group), group))
+
+
+def validate(cfg: DictConfig | dict) -> RunParts:
+    """Check every key of a run configuration and build its models (raises ConfigError)."""
+    cfg = plain(cfg)
+    check_run_keys(cfg)
+    top = Node(cfg, "")
+    speed = top.number("speed_kmh", gt=0, le=MAX_SPEED_KMH) / 3.6
+    sol = Node(cfg.get("solver"), "solver")
+    solver = SOLVERS.select(sol)
+    beta = sol.number("beta", gt=0, default=0.25)
+    gamma = sol.number("gamma", ge=0.5, default=0.5)
+    if beta < 0.25 * (0.5 + gamma) ** 2 - 1e-12:
+        raise ConfigError(f"solver.beta = {beta}: must be >= (gamma + 1/2)^2 / 4 = "
+                          f"{0.25 * (0.5 + gamma) ** 2:.6g} for unconditional stability")
+    parts = RunParts(speed, sol.get("name"), beta, gamma, sol.auto_number("dt", gt=0),
+                     sol.auto_number("free_vibration_s", ge=0), build_bridge(cfg), build_vehicle(cfg),
+                     build_profile(cfg))
+    if hasattr(solver, "check"):
+        solver.check(parts)
+    return parts
+
+
+def build_system(cfg: DictConfig | dict) -> System:
+    """Validate a configuration and build the interaction system (see :mod:`vbi.discretisation`)."""
+    cfg = plain(cfg)
+    p = validate(cfg)
+    f_max = discretisation.highest_frequency(p.coarse.f_cut_en, discretisation.vehicle_max_frequency(p.vehicle),
+                                             p.speed, p.profile.omega_max)
+    bridge = build_bridge(cfg, f_max)
+    dt = discretisation.time_step(f_max, p.dt)
+    return assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma)
+
+
+def free_vibration(parts: RunParts) -> float:
+    """Time simulated after the last axle leaves [s]: the user's, or two periods of mode 1."""
+    return 2.0 / parts.coarse.freqs[0] if parts.free_vibration is None else parts.free_vibration
+
+
+def run_duration(cfg: DictConfig | dict) -> float:
+    """Simulated time of a configuration [s] (vehicle on and off the bridge plus the free-vibration
+    tail), without building the system: studies size their common history grid with it."""
+    p = validate(cfg)
+    return (p.coarse.length + float(np.max(p.vehicle.axle_offsets))) / p.speed + free_vibration(p)
 
 
 @dataclass

@@ -125,19 +125,13 @@ def _spans(cfg: dict) -> list[float]:
 def resonance_speeds(cfg: dict, v_range: tuple[float, float]) -> list[tuple[str, float]]:
     """Resonance speeds v_i = f1 D / i [km/h] inside ``v_range`` for the vehicle's repeated
     load spacings D (bogie centres and wheelbase of a rail car; first-to-last axle otherwise)."""
-    from ..config import _coarse_bridge, bridge_spec, build_vehicle
+    from ..bridge import build_bridge
+    from ..vehicles import build_vehicle
 
     try:
-        f1 = float(_coarse_bridge(bridge_spec(cfg)).freqs[0])
-        veh = build_vehicle(cfg)
+        f1 = float(build_bridge(cfg).freqs[0])
+        spacings = build_vehicle(cfg).load_spacings
     except Exception:  # noqa: BLE001 - a report never fails on an annotation
-        return []
-    v = cfg.get("vehicle", {})
-    if v.get("type") == "rail_car_10dof":
-        spacings = [("D", 2 * v["half_bogie_distance"]), ("d", 2 * v["half_wheelbase"])]
-    elif veh.n_wheels > 1:
-        spacings = [("D", float(np.max(veh.axle_offsets)))]
-    else:
         return []
     out = []
     for sym, d in spacings:
@@ -215,7 +209,7 @@ def study_report(run_dir: Path, out: Path | None = None) -> Report:
             rep.figure(fg.scatter(ds.isel(sample=np.flatnonzero(done)), o, factors), f"scatter_{o}",
                        f"{o} against every factor, {which}")
     if ident.get("histories"):
-        _history_section(rep, ds, factors, outputs, ident["histories"])
+        _history_section(rep, ds, factors, outputs, ident["histories"], report_dofs(base))
     return rep
 
 
@@ -262,8 +256,18 @@ def _grid_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: list
     rep.table(["sample", *factors, *outputs], rows)
 
 
+def report_dofs(cfg: dict) -> tuple[str, ...]:
+    """The vehicle DOFs whose histories a report shows (the vehicle model says which)."""
+    from ..vehicles import build_vehicle
+
+    try:
+        return build_vehicle(cfg).report_dofs
+    except Exception:  # noqa: BLE001 - a report never fails on a panel choice
+        return ()
+
+
 def _history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: list[str],
-                     names: list[str]) -> None:
+                     names: list[str], dofs: tuple[str, ...]) -> None:
     n = ds.sizes["sample"]
     if n <= MAX_HISTORY_SAMPLES:
         picks = list(range(n))
@@ -289,9 +293,10 @@ def _history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: l
         elif "wheel" in var.dims:
             panels.append((f"{name} (leading wheel)", units, t, [(labels[i], var.values[i, :, 0]) for i in picks]))
         elif "dof" in var.dims:
+            dof_units = ds.dof_units.values if "dof_units" in ds.coords else ["m"] * ds.sizes["dof"]
             for j, dof in enumerate(ds.dof.values):
-                if "body" in str(dof) or str(dof) == "bogie1_bounce":   # car body (bounce, pitch), a bogie
-                    u = units.split(" or ")[-1 if "pitch" in str(dof) else 0]
+                if str(dof) in dofs:
+                    u = units.split(" or ")[-1 if dof_units[j] == "rad" else 0]
                     short = name.replace("vehicle_", "")
                     panels.append((title(f"{dof} {short}"), u, t,
                                    [(labels[i], shift(var.values[i, :, j])) for i in picks]))

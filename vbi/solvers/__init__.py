@@ -1,4 +1,7 @@
-"""Interaction solvers. Each takes a :class:`vbi.system.System` and returns :class:`Histories`.
+"""Interaction solvers: one module per solver (``solver.name``), found by name (:data:`SOLVERS`).
+A solver module defines ``solve(system) -> Histories`` and may define ``KEYS`` (extra
+``solver.*`` keys) and ``check(system)`` (raise :class:`vbi.ConfigError` for a model it cannot
+solve, before any time step).
 
 - ``coupled``: wheels eliminated through the rigid-contact constraint; the time-varying coupled
   system of upper-vehicle and bridge DOFs is solved monolithically at every step (the reference).
@@ -14,6 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..registry import Registry
+
+# every solver integrates with Newmark-beta: these keys are the base preset conf/solver/newmark
+SOLVERS = Registry("solver", "solver", __name__, ("solve",), type_key="name",
+                   common=("name", "beta", "gamma", "dt", "free_vibration_s"))
+
 
 @dataclass
 class Histories:
@@ -27,23 +36,13 @@ class Histories:
     gap: np.ndarray    # (n_t, n_w) wheel - (bridge + profile) displacement [m]
 
 
-SOLVERS = ("coupled", "lagrange", "embs", "moving_load")
-
-
 def solve(system, method: str) -> Histories:
     """Run the named solver on ``system``."""
-    from . import coupled, embs, lagrange, moving_load
-
-    if system.vehicle.n_dofs == 0:
-        # a moving force has no vehicle DOFs: every method reduces to the moving-load problem
-        return moving_load.solve(system)
-    table = {"coupled": coupled.solve, "lagrange": lagrange.solve, "embs": embs.solve,
-             "moving_load": moving_load.solve}
-    if method not in table:
-        raise ValueError(f"solver.name = {method!r}: must be one of {', '.join(SOLVERS)}")
+    # a moving force has no vehicle DOFs: every method reduces to the moving-load problem
+    solver = SOLVERS.get("moving_load" if system.vehicle.n_dofs == 0 else method)
     hint = "check the time step solver.dt and the model parameters"
     try:
-        out = table[method](system)
+        out = solver.solve(system)
     except np.linalg.LinAlgError as exc:   # the compiled loops' solves refuse inf/nan
         raise FloatingPointError(f"solver {method!r}: the state became non-finite during the run "
                                  f"(a linear solve met inf/nan: {exc}); {hint}") from None

@@ -76,3 +76,12 @@ def solve(system) -> Histories:
                        system.static_loads, br.B, geo.elem, geo.N, geo.r)
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
+
+
+def check(parts) -> None:
+    """EMBS needs a wheel mass on every contact DOF (its contact mass is ``Mww^-1 + ...``)."""
+    veh = parts.vehicle
+    if veh.n_dofs and np.any(veh.wheel_mass <= 0):
+        from ..validate import ConfigError
+
+        raise ConfigError("solver.name = 'embs': needs vehicle wheel masses > 0")

@@ -9,6 +9,7 @@ model.
 from __future__ import annotations
 
 import itertools
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +40,20 @@ class Factor:
     @property
     def discrete(self) -> bool:
         return bool(self.levels)
+
+    @property
+    def list_levels(self) -> bool:
+        """Levels that are lists (``bridge.spans``): stored as their JSON text labels."""
+        return any(isinstance(v, tuple) for v in self.levels)
+
+    def config_value(self, value: Any) -> Any:
+        """The configuration value of a sample's factor value (a stored label of a list
+        level back to the list; numpy scalars to Python numbers)."""
+        if isinstance(value, tuple):
+            return [self.config_value(v) for v in value]
+        if self.list_levels:
+            return json.loads(str(value))
+        return value.item() if hasattr(value, "item") else value
 
     @property
     def bounds(self) -> tuple[float, float]:
@@ -105,7 +120,10 @@ def factor_values(factor: Factor, column: np.ndarray, base: Any = None) -> np.nd
 
 
 def level_array(levels: tuple) -> np.ndarray:
-    """Levels as an array: text, integers (e.g. irregularity classes) or floats."""
+    """Levels as an array: text, integers (e.g. irregularity classes) or floats; list levels
+    as their JSON text (``"[20.0, 25.0]"``)."""
+    if any(isinstance(v, tuple) for v in levels):
+        return np.asarray([json.dumps(list(v)) if isinstance(v, tuple) else json.dumps(v) for v in levels], dtype=str)
     if any(isinstance(v, str) for v in levels):
         return np.asarray([str(v) for v in levels], dtype=str)
     if all(isinstance(v, int) and not isinstance(v, bool) for v in levels):

@@ -7,6 +7,7 @@ and within them recomputes only those samples.
 """
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -19,7 +20,8 @@ from typing import Iterator
 import numpy as np
 import xarray as xr
 
-from ..config import ConfigError, run_duration
+from ..system import run_duration
+from ..validate import ConfigError
 from ..results import resample, result_arrays
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
@@ -67,7 +69,7 @@ _EVALUATORS: dict[str, _Evaluator] = {}
 
 def _evaluator(spec: StudySpec, time_grid: np.ndarray | None) -> _Evaluator:
     # module state lives in the worker process: model parts (bridge modes, profiles) are cached
-    # by vbi.config / vbi.track per process as well, so each worker builds them once
+    # by vbi.bridge / vbi.track per process as well, so each worker builds them once
     ev = _EVALUATORS.get(spec.fingerprint)
     if ev is None:
         ev = _EVALUATORS[spec.fingerprint] = _Evaluator(spec, time_grid)
@@ -315,10 +317,22 @@ def _index_table(sens: xr.Dataset, output: str) -> str:
 
 
 def open_study(path: str | Path) -> xr.Dataset:
-    """Open a study store lazily (dask-backed), from its run dir or the ``study.zarr`` path."""
+    """Open a study store from its run dir or the ``study.zarr`` path.
+
+    The factors are coordinates on ``sample``, and every per-sample variable (factors,
+    scalar outputs, status, design matrix) is loaded: they are small, and selection
+    (``st.where(st.speed_kmh > 250, drop=True)``) and grouping (``st.daf.groupby("irregularity_class")``)
+    then work as on any in-memory dataset.  Time histories stay lazy (dask) until used.
+    """
     p = Path(path)
     if p.is_dir() and (p / STORE).exists():
         p = p / STORE
     if not p.exists():
         raise FileNotFoundError(f"{path}: no {STORE} there")
-    return xr.open_zarr(p, consolidated=True)
+    ds = xr.open_zarr(p, consolidated=True)
+    factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
+    ds = ds.set_coords([f for f in factors if f in ds.data_vars])
+    for var in ds.variables.values():
+        if set(var.dims) <= {"sample", "parameter"}:
+            var.load()
+    return ds

@@ -14,18 +14,20 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from ..config import CONF_DIR, ConfigError, RunSchema, _get, build_system, hydra_compose
+from ..config import PRESET_GROUPS, RunSchema, available_presets, hydra_compose, preset
 from ..results import HISTORIES, SCALARS, VARIABLES
+from ..system import GROUPS as REGISTRIES
+from ..system import build_system, check_run_keys
+from ..validate import ConfigError, get, has, parse_key, put, suggest
 from .design import DESIGNS, Factor, n_samples
 
-STUDIES_DIR = CONF_DIR.parent / "studies"
-GROUPS = ("bridge", "vehicle", "track", "solver")
+STUDIES_PACKAGE = "vbi.studies"
+GROUPS = PRESET_GROUPS
 DEFAULT_OUTPUTS = ["peak_midspan_displacement", "daf", "peak_midspan_acceleration", "peak_body_acceleration",
                    "peak_contact_force", "min_contact_force"]
 ERROR_CHARS = 240   # stored length of a failed sample's error message
@@ -49,7 +51,7 @@ class FactorSchema:
 class StudySchema:
     """The ``study:`` node; types are enforced by Hydra when the study is composed."""
 
-    name: str = "${hydra:runtime.choices.study}"
+    name: str = ""                        # default: the study file's name
     description: str = ""
     design: str = "sobol"                 # grid | sobol | morris | lhs
     n: int = 64                           # sobol: base samples (power of 2); morris: trajectories; lhs: points
@@ -80,10 +82,12 @@ class StudyAppSchema(RunSchema):
 
 
 def study_dirs() -> list[Path]:
-    """Where study files are looked up: ``$VBI_STUDY_PATH`` (os.pathsep-separated), ./studies,
-    and the package's ``studies/``."""
+    """Where study files are looked up, first found wins: ``$VBI_STUDY_PATH``
+    (os.pathsep-separated), ./studies, and the studies shipped with the package."""
+    from importlib import resources
+
     extra = [Path(p) for p in os.environ.get("VBI_STUDY_PATH", "").split(os.pathsep) if p]
-    dirs = [*extra, Path.cwd() / "studies", STUDIES_DIR]
+    dirs = [*extra, Path.cwd() / "studies", Path(str(resources.files(STUDIES_PACKAGE)))]
     seen, out = set(), []
     for d in dirs:
         r = d.resolve()
@@ -93,36 +97,54 @@ def study_dirs() -> list[Path]:
     return out
 
 
-def register_studies() -> list[str]:
-    """Register the schema and every study file (first found wins) in Hydra's ConfigStore."""
+def shipped_studies() -> list[str]:
+    """Names of the study files found in :func:`study_dirs` (no file is parsed)."""
+    return sorted({p.stem for d in study_dirs() for p in d.glob("*.yaml")})
+
+
+def study_file(name: str) -> Path:
+    """The file of study ``name`` (a name, not a path), first found in :func:`study_dirs`."""
+    if not isinstance(name, str) or not name or not name.replace("_", "a").replace("-", "a").isalnum():
+        raise ConfigError(f"study = {name!r}: a study is named by its file name without .yaml (letters, digits, "
+                          f"_ and -); shipped studies: {', '.join(shipped_studies())}")
+    for d in study_dirs():
+        if (d / f"{name}.yaml").is_file():
+            return d / f"{name}.yaml"
+    raise ConfigError(f"study = {name!r}: no such study file in {', '.join(map(str, study_dirs()))}; "
+                      f"available: {', '.join(shipped_studies())}")
+
+
+def register_studies(names: list[str]) -> list[Path]:
+    """Register the schema and the named studies in Hydra's ConfigStore; only these study files
+    are read, so a broken file elsewhere does not stop another study."""
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
     cs.store(name="vbi_study_schema", node=StudyAppSchema)
-    names = []
-    for d in study_dirs():
-        for path in sorted(d.glob("*.yaml")):
-            if path.stem in names:
-                continue
-            try:
-                node = OmegaConf.load(path)
-            except Exception as exc:  # noqa: BLE001 - YAML and OmegaConf raise many kinds
-                raise ConfigError(f"{path}: not a readable study file ({type(exc).__name__}: {exc})") from None
-            cs.store(group="study", name=path.stem, node=node, package="_global_")
-            names.append(path.stem)
-    return names
+    paths = []
+    for name in names:
+        path = study_file(name)
+        try:
+            node = OmegaConf.load(path)
+        except Exception as exc:  # noqa: BLE001 - YAML and OmegaConf raise many kinds
+            raise ConfigError(f"{path}: not a readable study file ({type(exc).__name__}: "
+                              f"{' '.join(str(exc).split())})") from None
+        if not isinstance(node, DictConfig) or not isinstance(node.get("study"), DictConfig):
+            raise ConfigError(f"{path}: a study file needs a 'study:' section (see studies/README.md)")
+        if not node.study.get("name"):
+            node.study.name = name
+        cs.store(group="study", name=name, node=node, package="_global_")
+        paths.append(path)
+    return paths
 
 
 def compose_study(name: str, overrides: list[str] | None = None) -> DictConfig:
     """Compose ``vbi-study``'s configuration for study ``name`` in Python (as the CLI does)."""
-    register_studies()
-    cfg = hydra_compose("study", [f"study={name}", *(overrides or [])], return_hydra_config=True)
-    from hydra.core.hydra_config import HydraConfig
-
-    HydraConfig.instance().set_config(cfg)   # resolves ${hydra:runtime.choices.study}
-    OmegaConf.set_struct(cfg, False)
-    cfg.pop("hydra")
-    return OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    register_studies([name])
+    cfg = hydra_compose("study", [f"study={name}", *(overrides or [])])
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("hydra", None)
+    return OmegaConf.create(plain)
 
 
 # --------------------------------------------------------------------------- validated
@@ -218,6 +240,8 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
             build_system(base)
         except ConfigError as exc:
             raise ConfigError(f"the study's base run is invalid: {exc}") from None
+    else:
+        check_run_keys(base)
     factors, long_names = [], {}
     for name, fs in raw.items():
         f, long_name = _factor(name, fs, design, base, model)
@@ -290,20 +314,19 @@ def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[F
     if model == "vbi":
         if group and kind != "levels":
             raise _err(f"{pre}.key", f"{key!r} is a preset group: give levels (preset names)")
-        if not group and _get(base, key) is None:
-            raise _err(f"{pre}.key", f"{key!r} is not a key of the base run; keys there: "
-                       f"{', '.join(_leaf_keys(base))} (or a preset group: {', '.join(GROUPS)})")
+        if not group:
+            _check_factor_key(pre, key, base)
     units = fs.get("units") or (key_units(key) if model == "vbi" else "1")
     long_name = fs.get("long_name") or (f"{key} preset" if group else key)
     n_levels = fs.get("n_levels")
     if kind == "levels":
-        levels = list(fs["levels"])
+        levels = [_freeze(v) for v in fs["levels"]]
         if not levels:
             raise _err(f"{pre}.levels", "empty: give at least one level")
         if len(set(map(repr, levels))) != len(levels):
             raise _err(f"{pre}.levels", f"{levels}: levels must be distinct")
         if group:
-            allowed = sorted(p.stem for p in (CONF_DIR / key).glob("*.yaml"))
+            allowed = available_presets()[key]
             bad = [lv for lv in levels if lv not in allowed]
             if bad:
                 raise _err(f"{pre}.levels", f"{bad}: unknown {key} presets; allowed: {', '.join(allowed)}")
@@ -316,9 +339,11 @@ def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[F
     if not lo < hi:
         raise _err(f"{pre}.{kind}", f"[{lo:g}, {hi:g}] is empty: need low < high")
     if kind == "scale":
-        bv = _get(base, key)
+        bv = get(base, key)
         if not isinstance(bv, (int, float)) or isinstance(bv, bool):
-            raise _err(f"{pre}.scale", f"the base value of {key} ({bv!r}) is not a number; use range or levels")
+            hint = f" (scale one element, e.g. {key}[0])" if isinstance(bv, list) else ""
+            raise _err(f"{pre}.scale", f"the base value of {key} ({bv!r}) is not a number{hint}; "
+                       "use range or levels")
     if design == "grid" and not (isinstance(n_levels, int) and n_levels >= 2):
         raise _err(f"{pre}.n_levels", f"{n_levels!r}: a grid design needs n_levels >= 2 for a {kind} factor "
                    "(or give levels)")
@@ -332,6 +357,40 @@ def _leaf_keys(d: dict, prefix: str = "") -> list[str]:
     return out
 
 
+def _check_factor_key(pre: str, key: str, base: dict) -> None:
+    """A factor's key must be a key of the base run (or of the model a group names), and a list
+    element must be inside its list."""
+    parts = parse_key_or_error(pre, key)
+    head = ".".join(str(p) for p in parts[:2] if isinstance(p, str))
+    group = parts[0] if len(parts) > 1 else None
+    known = has(base, key) or (group in GROUPS and isinstance(parts[1], str) and len(parts) == 2
+                               and parts[1] in REGISTRIES[group].keys_of(base.get(group) or {}))
+    if not known:
+        if has(base, head) and isinstance(parts[-1], int):
+            val = get(base, key.rsplit("[", 1)[0])
+            what = (f"has {len(val)} elements" if isinstance(val, list)
+                    else f"is {val!r}, not a list (give it as a list in the base run to vary one element)")
+            raise _err(f"{pre}.key", f"{key!r}: {key.rsplit('[', 1)[0]} {what}")
+        raise _err(f"{pre}.key", f"{key!r} is not a key of the base run{suggest(key, _leaf_keys(base))} "
+                   f"(keys there: {', '.join(_leaf_keys(base))}; or a preset group: {', '.join(GROUPS)})")
+
+
+def parse_key_or_error(pre: str, key: str) -> list:
+    try:
+        return parse_key(key)
+    except ConfigError as exc:
+        raise _err(f"{pre}.key", str(exc)) from None
+
+
+def _freeze(v: Any) -> Any:
+    """A level as a hashable value (lists become tuples)."""
+    return tuple(_freeze(x) for x in v) if isinstance(v, (list, tuple)) else v
+
+
+def _thaw(v: Any) -> Any:
+    return [_thaw(x) for x in v] if isinstance(v, (list, tuple)) else v
+
+
 def _check_factor_values(f: Factor, base: dict) -> None:
     """Build the base run at each level / both ends of the range: a bad value fails now, with
     the key's own message, not as thousands of failed samples."""
@@ -339,7 +398,7 @@ def _check_factor_values(f: Factor, base: dict) -> None:
         values = list(f.levels)
     else:
         ends = (f.low, f.high)
-        values = [v * float(_get(base, f.key)) for v in ends] if f.relative else list(ends)
+        values = [v * float(get(base, f.key)) for v in ends] if f.relative else list(ends)
     for v in values:
         try:
             build_system(apply_values(base, {f: v}))
@@ -347,24 +406,15 @@ def _check_factor_values(f: Factor, base: dict) -> None:
             raise ConfigError(f"study.factors.{f.name} ({f.key} = {v!r}) gives an invalid run: {exc}") from None
 
 
-@lru_cache(maxsize=None)
-def _preset(group: str, name: str) -> dict:
-    return OmegaConf.to_container(OmegaConf.load(CONF_DIR / group / f"{name}.yaml"), resolve=True)
-
-
 def apply_values(base: dict, values: dict[Factor, Any]) -> dict:
     """The run configuration of one sample: presets first, then keys (values are final, i.e.
-    relative factors already multiplied)."""
+    relative factors already multiplied; a list-valued level may come as its stored label)."""
     cfg = json.loads(json.dumps(base))
     for f, v in sorted(values.items(), key=lambda kv: kv[0].key not in GROUPS):
         if f.key in GROUPS:
-            cfg[f.key] = copy.deepcopy(_preset(f.key, str(v)))
-            continue
-        node = cfg
-        *parents, last = f.key.split(".")
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[last] = v.item() if hasattr(v, "item") else v
+            cfg[f.key] = copy.deepcopy(preset(f.key, str(v)))
+        else:
+            put(cfg, f.key, f.config_value(v))
     return cfg
 
 

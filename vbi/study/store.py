@@ -19,7 +19,7 @@ import xarray as xr
 import zarr
 
 from .. import __version__
-from ..config import ConfigError, _get
+from ..validate import ConfigError, get
 from ..results import SIGN_CONVENTION
 from .design import factor_values
 from .spec import ERROR_CHARS, StudySpec, output_meta
@@ -41,7 +41,7 @@ def git_commit() -> str:
 
 def factor_columns(spec: StudySpec, X: np.ndarray) -> dict[str, np.ndarray]:
     """The values every sample uses, per factor (relative factors multiplied by the base value)."""
-    return {f.name: factor_values(f, X[:, j], _get(spec.base, f.key) if f.relative else None)
+    return {f.name: factor_values(f, X[:, j], get(spec.base, f.key) if f.relative else None)
             for j, f in enumerate(spec.factors)}
 
 
@@ -49,7 +49,7 @@ def history_coords(spec: StudySpec) -> dict[str, tuple]:
     """Coordinates of the extra history dims (wheel, dof) from the base run's vehicle."""
     if not spec.histories or spec.model != "vbi":
         return {}
-    from ..config import build_vehicle
+    from ..vehicles import build_vehicle
 
     veh = build_vehicle(spec.base)
     return {"wheel": ("wheel", np.arange(veh.n_wheels), {"units": "1", "long_name": "wheel (axle) index, 0 = leading"}),

@@ -1,24 +1,25 @@
-"""Finite-element Euler–Bernoulli bridge: assembly, supports, modes, Rayleigh damping.
+"""The 2D Euler–Bernoulli beam bridge (``bridge.type: beam``, the default).
 
-A bridge is a 2D beam discretised with Hermite-cubic elements (two DOFs per node: vertical
-displacement ``w`` and rotation ``theta = dw/dx``), consistent mass, any number of spans and
-per-element properties.  Vertical displacements are positive *downward* (the package-wide sign
-convention, see the README); rotations are the slope ``dw/dx`` of that downward displacement.
-
-The solvers never see nodal DOFs directly: they work in *generalised coordinates* ``q`` (either
-the free nodal DOFs, or a truncated set of mass-normalised modes) through :class:`BridgeModel`,
-which also tabulates, per element, the map from ``q`` to the element's four Hermite DOFs so that
-``W^b(x)`` and its x-derivatives can be formed in the time loop with a few flops.
+A multi-span beam discretised with Hermite-cubic elements (two DOFs per node: vertical
+displacement ``w`` and rotation ``theta = dw/dx``), consistent mass, per-span or per-element
+properties, pinned, fixed or free supports, Rayleigh damping on modes 1 and 2 (thesis Eq. 2.9),
+and a modal reduction (or all free nodal DOFs) chosen by :mod:`vbi.discretisation`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
 from numba import njit
 
+from .. import discretisation
+from ..validate import ConfigError, Node
+from . import BridgeModel, en1990_cutoff, rayleigh_pair
+
 SUPPORT_TYPES = ("pinned", "fixed", "free")
+KEYS = ("spans", "E", "I", "mass_per_length", "supports", "damping_ratio", "n_elements", "modes", "output_x")
 
 
 def element_matrices(h: float, EI: float, m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +41,7 @@ def element_matrices(h: float, EI: float, m: float) -> tuple[np.ndarray, np.ndar
          [-12, -6 * h, 12, -6 * h],
          [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
     )
-    # m L_e / 420 (the thesis's Eq. 4.11 omits L_e; see shared/docs/seed-errata.md)
+    # m L_e / 420: the thesis's Eq. 4.11 omits L_e (docs/thesis-departures.md)
     mass = m * h / 420.0 * np.array(
         [[156, 22 * h, 54, -13 * h],
          [22 * h, 4 * h * h, 13 * h, -3 * h * h],
@@ -90,16 +91,6 @@ def _hermite_flat(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
         out[i, 2, 2] = (6 - 12 * x) / (L * L)
         out[i, 2, 3] = (6 * x - 2) / L
     return out
-
-
-def rayleigh_coefficients(zeta_i: float, zeta_j: float, omega_i: float, omega_j: float) -> tuple[float, float]:
-    """Rayleigh coefficients ``(a0, a1)`` of ``C = a0 M + a1 K`` (thesis Eq. 2.8).
-
-    The modal damping ratio is ``zeta(omega) = a0 / (2 omega) + a1 omega / 2``.
-    """
-    A = 0.5 * np.array([[1.0 / omega_i, omega_i], [1.0 / omega_j, omega_j]])
-    a0, a1 = np.linalg.solve(A, [zeta_i, zeta_j])
-    return float(a0), float(a1)
 
 
 @dataclass
@@ -223,78 +214,6 @@ def build_beam(
     return Beam(np.array(xs), np.array(EIe), np.array(me), sup_nodes)
 
 
-@dataclass
-class BridgeModel:
-    """The bridge in generalised coordinates ``q``, as the solvers consume it.
-
-    ``u_nodal = T @ q``.  ``B[e]`` (4, n_q) maps q to the Hermite DOFs of element e, so that
-    ``W^b(x) = N(x) @ B[e]`` (and likewise for the x-derivatives).
-    """
-
-    beam: Beam
-    T: np.ndarray
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    B: np.ndarray
-    freqs: np.ndarray          # all computed FE frequencies [Hz] (for defaults and reporting)
-    phi: np.ndarray            # corresponding mass-normalised nodal modes
-    rayleigh: tuple[float, float]
-    damping_ratio: float
-    modal: bool
-    x_out: float               # output (midspan) position [m]
-    w_out: np.ndarray          # (n_q,) displacement at x_out = w_out . q
-    w_out_en: np.ndarray       # (n_q,) acceleration at x_out restricted to modes <= f_cut_en
-    f_cut_en: float            # EN 1990 A2 cut-off max(30 Hz, 1.5 f1, f3)
-    influence: np.ndarray      # nodal field of the static influence line of x_out
-
-    @property
-    def n_q(self) -> int:
-        return self.M.shape[0]
-
-    @property
-    def length(self) -> float:
-        return self.beam.length
-
-    def with_damping(self, damping_ratio: float) -> "BridgeModel":
-        """The same model with Rayleigh damping ``damping_ratio`` on modes 1 and 2 (cheap: the
-        modes and matrices are shared, only ``C`` is new)."""
-        a0, a1 = rayleigh_pair(damping_ratio, self.freqs)
-        return replace(self, C=a0 * self.M + a1 * self.K, rayleigh=(a0, a1), damping_ratio=damping_ratio)
-
-    def contact_tables(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Element index (-1 off the bridge) and Hermite values for wheel positions ``x``.
-
-        A wheel acts on the bridge only for ``0 <= x <= L`` (thesis Eq. 2.4); elsewhere it runs on
-        rigid ground and its shape values are zero.
-        """
-        x = np.asarray(x, dtype=float)
-        on = (x >= self.beam.node_x[0]) & (x <= self.beam.node_x[-1])
-        e, N = self.beam.shape_at(x)
-        N[~on] = 0.0
-        return np.where(on, e, -1).astype(np.int64), N
-
-    def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray) -> np.ndarray:
-        """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` with Hermite
-        values ``N`` (as from :meth:`contact_tables`), shape (..., n_w)."""
-        il = self.influence[self.beam.element_dofs[np.maximum(elem, 0)]]  # (..., n_w, 4)
-        vals = np.einsum("...j,...j->...", N[..., 0, :], il)
-        return np.sum(np.where(elem >= 0, vals, 0.0) * loads, axis=-1)
-
-
-def en1990_cutoff(freqs: np.ndarray) -> float:
-    """EN 1990 A2.4.4.2.1 frequency limit for deck accelerations: max(30 Hz, 1.5 f1, f3)."""
-    f3 = freqs[2] if freqs.size >= 3 else freqs[-1]
-    return float(max(30.0, 1.5 * freqs[0], f3))
-
-
-def rayleigh_pair(damping_ratio: float, freqs: np.ndarray) -> tuple[float, float]:
-    """Rayleigh coefficients (a0, a1) giving ``damping_ratio`` on the first two modes."""
-    if damping_ratio > 0 and freqs.size >= 2:
-        return rayleigh_coefficients(damping_ratio, damping_ratio, 2 * np.pi * freqs[0], 2 * np.pi * freqs[1])
-    return 0.0, 0.0
-
-
 def make_bridge_model(beam: Beam, damping_ratio: float, n_modes: int | None, x_out: float) -> BridgeModel:
     """Reduce a beam to generalised coordinates and add Rayleigh damping on modes 1 and 2.
 
@@ -330,3 +249,89 @@ def make_bridge_model(beam: Beam, damping_ratio: float, n_modes: int | None, x_o
         damping_ratio=damping_ratio, modal=modal, x_out=x_out, w_out=w_out, w_out_en=w_out_en,
         f_cut_en=f_cut, influence=beam.static_influence_line(x_out),
     )
+
+
+# ------------------------------------------------------------------ the bridge type "beam"
+@dataclass(frozen=True)
+class BeamSpec:
+    """Validated, hashable beam parameters (the cache key for built bridge models)."""
+
+    spans: tuple[float, ...]
+    EI: tuple[float, ...]
+    m: tuple[float, ...]
+    supports: tuple[str, ...]
+    damping_ratio: float
+    n_elements: int | None
+    modes: int | str   # int, "auto" or "full"
+    output_x: float | None
+
+
+def spec(node: Node) -> BeamSpec:
+    """Check the ``bridge`` keys of a beam."""
+    spans = node.get("spans")
+    if not isinstance(spans, list) or not spans:
+        raise ConfigError(f"{node.key('spans')} = {spans!r}: must be a non-empty list of span lengths > 0 [m]")
+    spans_v = node.per_span("spans", len(spans), gt=0)
+    n = len(spans_v)
+    E = node.per_span("E", n, gt=0)
+    I = node.per_span("I", n, gt=0)
+    m = node.per_span("mass_per_length", n, gt=0)
+    sup = node.get("supports", "pinned")
+    sups = [sup] * (n + 1) if isinstance(sup, str) else sup
+    if not isinstance(sups, list) or len(sups) != n + 1 or any(s not in SUPPORT_TYPES for s in sups):
+        raise ConfigError(f"{node.key('supports')} = {sup!r}: must be pinned, fixed or free, or a list of "
+                          f"{n + 1} of them")
+    n_el = None if node.get("n_elements", "auto") == "auto" else node.integer("n_elements", ge=2)
+    modes = node.get("modes", "auto")
+    if modes not in ("auto", "full"):
+        if not (isinstance(modes, int) and not isinstance(modes, bool) and modes >= 1):
+            raise ConfigError(f"{node.key('modes')} = {modes!r}: must be auto, full or an integer >= 1")
+    xo = None if node.get("output_x", "auto") == "auto" else node.number("output_x", gt=0, lt=sum(spans_v))
+    return BeamSpec(tuple(spans_v), tuple(e * i for e, i in zip(E, I)), tuple(m), tuple(sups),
+                    node.number("damping_ratio", ge=0, lt=1, default=0.0), n_el, modes, xo)
+
+
+def build(node: Node, f_max: float | None) -> BridgeModel:
+    """The beam of ``node`` resolved up to ``f_max`` [Hz], or its coarse model (``None``)."""
+    s = spec(node)
+    if f_max is None:
+        # f1..f3 converge fast: a coarse mesh with 3 modes gives f1 and the EN cut-off
+        return model(replace(s, damping_ratio=0.0, n_elements=None, modes=3), 1.0)
+    return model(s, round(f_max, 6))
+
+
+def model(spec: BeamSpec, f_max: float) -> BridgeModel:
+    """Bridge model of a spec for the highest frequency that matters, ``f_max`` [Hz].
+
+    The mesh, its modes and the reduced model are cached per process by (spec, elements,
+    modes), which f_max only selects: a sweep over speed, vehicle or bridge damping reuses them
+    and only forms a new ``C``.
+    """
+    n_el = (discretisation.elements_per_span(spec.spans, spec.EI, spec.m, f_max) if spec.n_elements is None
+            else (spec.n_elements,) * len(spec.spans))
+    undamped = replace(spec, damping_ratio=0.0)
+    freqs = _beam(undamped, n_el)[1]
+    if spec.modes == "full":
+        n_modes = None
+    else:
+        n_modes = spec.modes if spec.modes != "auto" else discretisation.retained_modes(freqs, f_max)
+        if n_modes > freqs.size:
+            raise ConfigError(f"bridge.modes = {n_modes}: must be <= {freqs.size} (free DOFs of the mesh)")
+    reduced = _reduced(undamped, n_el, n_modes)
+    return reduced.with_damping(spec.damping_ratio) if spec.damping_ratio > 0 else reduced
+
+
+@lru_cache(maxsize=64)
+def _beam(spec: BeamSpec, n_el: tuple[int, ...]):
+    """The FE beam of a spec and mesh, and its natural frequencies."""
+    beam = build_beam(list(spec.spans), list(spec.EI), list(spec.m), list(n_el), list(spec.supports))
+    if beam.free.size == 0 or np.linalg.matrix_rank(beam.K[np.ix_(beam.free, beam.free)]) < beam.free.size:
+        raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
+                          "(not enough supports); use pinned or fixed supports")
+    return beam, beam.modes()[0]
+
+
+@lru_cache(maxsize=64)
+def _reduced(spec: BeamSpec, n_el: tuple[int, ...], n_modes: int | None) -> BridgeModel:
+    x_out = spec.output_x if spec.output_x is not None else spec.spans[0] / 2
+    return make_bridge_model(_beam(spec, n_el)[0], 0.0, n_modes, x_out)

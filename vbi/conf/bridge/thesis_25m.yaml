@@ -1,5 +1,6 @@
 # Thesis Table 4-3 (the Yang & Yau 1997 benchmark beam): f1 = 4.778 Hz
 name: thesis_25m
+type: beam                # 2D Euler-Bernoulli beam (vbi.bridge.beam)
 spans: [25.0]             # span lengths [m]
 E: 2.87e9                 # Young's modulus [Pa] (scalar or one value per span)
 I: 2.9                    # second moment of area [m^4] (scalar or per span)

@@ -1,4 +1,4 @@
-"""Track/road vertical irregularity profiles (thesis Appendix A, corrected).
+"""Random irregularities from the thesis PSD (Appendix A, corrected): ``track.type: psd``.
 
 Power spectral density
 ----------------------
@@ -52,25 +52,15 @@ from __future__ import annotations
 
 import math
 import operator
-from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 from scipy import integrate
 
-__all__ = [
-    "CLASSES",
-    "OMEGA_L",
-    "OMEGA_U",
-    "N_HARMONICS",
-    "N_GRID",
-    "psd",
-    "band_variance",
-    "Profile",
-    "smooth_profile",
-    "generate_profile",
-    "profile_direct",
-]
+from ..validate import ConfigError, Node
+from . import Profile, readonly
+
+KEYS = ("irregularity_class", "seed", "omega_l", "omega_u", "n_harmonics")
 
 #: Irregularity classes (thesis Table A-1): ``A_v`` in m^2 rad/m, ``Omega_r`` and
 #: ``Omega_c`` in rad/m.
@@ -206,104 +196,6 @@ def band_variance(track_class: int, omega_l: float = OMEGA_L, omega_u: float = O
 # ----------------------------------------------------------------------------
 # Profile
 # ----------------------------------------------------------------------------
-def _empty() -> np.ndarray:
-    a = np.zeros(0)
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True, eq=False)
-class Profile:
-    """Periodic irregularity profile sampled on a uniform grid over one period.
-
-    Attributes
-    ----------
-    x_grid : numpy.ndarray
-        Grid ``k * period / n`` for ``k = 0 .. n-1`` (m), covering ``[0, period)``.
-    r, dr, ddr : numpy.ndarray
-        Profile (m, positive downward), slope ``r'`` (-) and curvature ``r''`` (1/m)
-        on ``x_grid``.
-    period : float
-        Period (sampling length ``L_s``) in m.
-    track_class, seed : int or None
-        Generation parameters (``None`` for the smooth profile).
-    omegas, amplitudes, phases : numpy.ndarray
-        Harmonics ``Omega_n`` (rad/m), ``A_n`` (m), ``phi_n`` (rad); empty for smooth.
-    """
-
-    x_grid: np.ndarray
-    r: np.ndarray
-    dr: np.ndarray
-    ddr: np.ndarray
-    period: float
-    track_class: int | None = None
-    seed: int | None = None
-    omegas: np.ndarray = field(default_factory=_empty)
-    amplitudes: np.ndarray = field(default_factory=_empty)
-    phases: np.ndarray = field(default_factory=_empty)
-
-    def __post_init__(self) -> None:
-        n = self.x_grid.shape[0] if self.x_grid.ndim == 1 else -1
-        if n < 2 or any(a.shape != (n,) for a in (self.r, self.dr, self.ddr)):
-            raise ValueError("Profile: x_grid, r, dr, ddr must be 1-D arrays of equal length >= 2")
-        if not (math.isfinite(self.period) and self.period > 0.0):
-            raise ValueError(f"Profile.period = {self.period!r}: must be a finite number > 0")
-
-    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Profile and derivatives at arbitrary positions.
-
-        Parameters
-        ----------
-        x : array_like
-            Longitudinal positions (m), any real value (wrapped modulo ``period``).
-
-        Returns
-        -------
-        r, dr, ddr : numpy.ndarray
-            ``r(x)``, ``r'(x)``, ``r''(x)`` by linear interpolation on the periodic
-            grid, each with the shape of ``x``.
-        """
-        x = np.asarray(x, dtype=float)
-        m = self.r.shape[0]
-        u = np.mod(x, self.period) * (m / self.period)
-        fl = np.floor(u)
-        f = u - fl
-        # mod may round up to exactly `period` (u == m); `% m` maps it to index 0
-        i = np.where(np.isfinite(fl), fl, 0.0).astype(np.intp) % m
-        j = (i + 1) % m
-        out = []
-        for a in (self.r, self.dr, self.ddr):
-            ai = a[i]
-            out.append(ai + f * (a[j] - ai))
-        return out[0], out[1], out[2]
-
-    @property
-    def variance(self) -> float:
-        """Mean of ``r**2`` over the grid (m^2); equals ``sum(A_n**2)/2`` exactly."""
-        return float(np.mean(np.square(self.r)))
-
-
-def _readonly(*arrays: np.ndarray) -> None:
-    for a in arrays:
-        a.setflags(write=False)
-
-
-@lru_cache(maxsize=1)
-def smooth_profile() -> Profile:
-    """Perfectly smooth track: ``r = r' = r'' = 0`` everywhere.
-
-    Returns
-    -------
-    Profile
-        Two-point zero grid with nominal period 1 m; ``evaluate`` returns zeros
-        of the shape of ``x``.
-    """
-    x = np.array([0.0, 0.5])
-    r, dr, ddr = np.zeros(2), np.zeros(2), np.zeros(2)
-    _readonly(x, r, dr, ddr)
-    return Profile(x_grid=x, r=r, dr=dr, ddr=ddr, period=1.0, track_class=None, seed=None)
-
-
 _EDGE_TOL = 1e-9  # absorb floating-point rounding when a band edge is an exact multiple
 
 
@@ -392,7 +284,7 @@ def _generate_cached(
     ddr = np.fft.irfft(c * (-(om**2)), n_grid)
     x_grid = np.arange(n_grid) * (period / n_grid)
 
-    _readonly(x_grid, r, dr, ddr, omegas, amplitudes, phases)
+    readonly(x_grid, r, dr, ddr, omegas, amplitudes, phases)
     return Profile(
         x_grid=x_grid,
         r=r,
@@ -442,3 +334,16 @@ def profile_direct(
         dr[s : s + chunk] = -(sin @ (amp * om))
         ddr[s : s + chunk] = -(cos @ (amp * om**2))
     return r.reshape(x.shape), dr.reshape(x.shape), ddr.reshape(x.shape)
+
+
+def build(node: Node) -> Profile:
+    cls = node.get("irregularity_class")
+    if cls not in CLASSES or isinstance(cls, bool) or (isinstance(cls, float) and not cls.is_integer()):
+        raise ConfigError(f"{node.key('irregularity_class')} = {cls!r}: must be one of "
+                          f"{', '.join(str(c) for c in CLASSES)}")
+    try:
+        return generate_profile(
+            int(cls), node.integer("seed", ge=0, default=0), node.number("omega_l", gt=0, default=OMEGA_L),
+            node.number("omega_u", gt=0, default=OMEGA_U), node.integer("n_harmonics", ge=1, default=N_HARMONICS))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None

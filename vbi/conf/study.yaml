@@ -15,11 +15,8 @@ hydra:
   run:
     dir: outputs/studies/${hydra:runtime.choices.study}
   sweep:
-    dir: multirun/studies/${hydra:runtime.choices.study}
-    subdir: ${hydra.job.override_dirname}
+    dir: multirun/studies/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}    # e.g. solver=coupled,study=sobol_rail_car
   job:
     name: vbi-study          # the log file is <run dir>/vbi-study.log
     chdir: false
-    config:
-      override_dirname:
-        exclude_keys: [study]

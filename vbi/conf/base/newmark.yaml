@@ -1,4 +1,4 @@
-name: moving_load
+# Newmark-beta settings every solver uses (thesis Appendix B); solver presets start from this.
 beta: 0.25               # Newmark beta
 gamma: 0.5               # Newmark gamma
 dt: auto                 # time step [s]; auto = 1 / (40 f_max) from the model (see README)
