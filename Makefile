@@ -4,15 +4,17 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench reports clean
+.PHONY: demo test test-slow lint bench reports clean
 
+# install, then compile the solvers' numba kernels once (cached on disk for every later run)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m vbi.warmup
 	touch $(STAMP)
 
-# the design card's Sobol study on local workers, then its report (vbi-study prints where)
+# the flagship Sobol study on local workers, then its report (vbi-study prints where)
 demo: $(STAMP)
 	$(BIN)/vbi-study study=sobol_rail_car hydra.run.dir=outputs/demo
 
@@ -26,8 +28,15 @@ reports: $(STAMP)
 	  $(BIN)/vbi-report outputs/reports/$$s --out reports/$$s || exit 1; \
 	done
 
-test: $(STAMP)
-	$(BIN)/python -m pytest -q
+# lint, then the suite without the slow tests (about 2 minutes on 2 cores); CI also runs test-slow
+test: $(STAMP) lint
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_solver.py

@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 import vbi
-from vbi.system import build_system
 from vbi.solvers import solve
+from vbi.system import build_system
 
 CASE = ["vehicle=rail_car_10dof", "speed_kmh=200", "bridge=thesis_25m"]
 

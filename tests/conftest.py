@@ -95,3 +95,8 @@ def studies(tmp_path, monkeypatch):
         (d / f"{name}.yaml").write_text(text)
         return name
     return _write
+
+
+def pytest_report_collectionfinish(config, start_path, items):
+    """The number of tests this run executes, printed even with -q."""
+    return f"running {len(items)} tests"

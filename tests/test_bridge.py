@@ -1,7 +1,7 @@
 """FE beam: static deflection, frequencies vs analytic, Rayleigh damping, shape functions."""
 import numpy as np
 import pytest
-from conftest import EI, F1, L, MASS, P_SPRUNG
+from conftest import EI, F1, MASS, P_SPRUNG, L
 
 import vbi
 from vbi.bridge import rayleigh_coefficients

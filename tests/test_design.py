@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 from scipy.stats import qmc
-
 from study_models import ishigami
+
 from vbi.study.design import Factor, factor_values, n_samples, sample
 from vbi.study.sensitivity import analyze, nested_sizes
 

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_study import _spec
 
 import vbi
-from test_study import _spec
 from vbi import ConfigError
 from vbi.study import compose_study, load_study, run_study
 
@@ -75,9 +75,9 @@ def test_list_valued_levels_run_and_match_direct_runs(span_study):
 def test_list_elements_and_per_span_values_are_factors(studies):
     spec = load_study(compose_study(studies("elements", ELEMENT_STUDY)))
     assert [f.key for f in spec.factors] == ["bridge.spans[0]", "bridge.E[1]", "bridge.I"]
+    from vbi.study.design import sample
     from vbi.study.spec import apply_values
     from vbi.study.store import factor_columns
-    from vbi.study.design import sample
 
     X = sample("grid", list(spec.factors), spec.n, spec.seed)
     cols = factor_columns(spec, X)

@@ -1,13 +1,13 @@
 """Interaction solvers against closed forms, benchmarks and each other."""
 import numpy as np
 import pytest
-from conftest import EI, F1, L, MASS, P_SPRUNG
+from conftest import EI, F1, MASS, L
 
 import vbi
 from vbi.analytic import moving_force_deflection
-from vbi.system import build_system
 from vbi.newmark import integrate_linear
 from vbi.solvers import solve
+from vbi.system import build_system
 
 RAIL = ("vehicle=rail_car_10dof", "speed_kmh=200")
 

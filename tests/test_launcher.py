@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vbi.collect import collect_runs, main as collect_main
+from vbi.collect import collect_runs
+from vbi.collect import main as collect_main
 
 BIN = Path(sys.executable).parent
 SPEEDS = [100.0, 200.0]

@@ -7,10 +7,10 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-
-import vbi
 from conftest import BIN
 from test_study import ISHIGAMI_STUDY, _spec
+
+import vbi
 from vbi.report import build_report
 from vbi.report.build import resonance_speeds
 from vbi.report.checks import engineering_checks, phi2

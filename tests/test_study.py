@@ -7,7 +7,6 @@ same deterministic computation in another process; BLAS threading may reorder su
 import os
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -16,10 +15,10 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
+from conftest import BIN, free_port
+from study_models import ishigami  # noqa: F401  (importable by the workers via PYTHONPATH)
 
 import vbi
-from conftest import BIN, TESTS_DIR, free_port
-from study_models import ishigami  # noqa: F401  (importable by the workers via PYTHONPATH)
 from vbi import ConfigError
 from vbi.study import compose_study, load_study, run_study
 from vbi.study.store import DONE, FAILED, STORE

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy import integrate, signal
+from scipy import signal
 
 from vbi.track import Profile
 from vbi.track import psd as thesis_psd

@@ -76,6 +76,6 @@ class DaskLauncher(Launcher):
         One ``JobReturn`` per job, in the order of ``job_overrides``; failed jobs have status
         ``FAILED`` and re-raise their exception when Hydra reads ``return_value``.
         """
-        from . import _core   # imports distributed: only when the launcher is actually used
+        from . import _core  # imports distributed: only when the launcher is actually used
 
         return _core.launch(self, job_overrides, initial_job_idx)

@@ -13,11 +13,15 @@ solve, before any time step).
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..registry import Registry
+
+log = logging.getLogger("vbi")
+_COMPILED: set[str] = set()   # solvers that ran in this process: their kernels are compiled
 
 # every solver integrates with Newmark-beta: these keys are the base preset conf/solver/newmark
 SOLVERS = Registry("solver", "solver", __name__, ("solve",), type_key="name",
@@ -39,13 +43,17 @@ class Histories:
 def solve(system, method: str) -> Histories:
     """Run the named solver on ``system``."""
     # a moving force has no vehicle DOFs: every method reduces to the moving-load problem
-    solver = SOLVERS.get("moving_load" if system.vehicle.n_dofs == 0 else method)
+    name = "moving_load" if system.vehicle.n_dofs == 0 else method
+    solver = SOLVERS.get(name)
+    if name not in _COMPILED:
+        _first_run_notice(name, getattr(solver, "KERNELS", ()))
     hint = "check the time step solver.dt and the model parameters"
     try:
         out = solver.solve(system)
     except np.linalg.LinAlgError as exc:   # the compiled loops' solves refuse inf/nan
         raise FloatingPointError(f"solver {method!r}: the state became non-finite during the run "
                                  f"(a linear solve met inf/nan: {exc}); {hint}") from None
+    _COMPILED.add(name)
     out.u += system.u_ref        # solvers work about the static state
     if not (np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.u))):
         k = int(np.argmax(~np.all(np.isfinite(np.hstack([out.q, out.u])), axis=1)))
@@ -54,3 +62,11 @@ def solve(system, method: str) -> Histories:
             f"({hint})"
         )
     return out
+
+
+def _first_run_notice(name: str, kernels) -> None:
+    from ..warmup import is_cached
+
+    if not all(map(is_cached, kernels)):
+        log.warning("compiling the %s solver's kernels for this machine (first run only, 5-20 s; "
+                    "`python -m vbi.warmup` compiles every solver at once)", name)

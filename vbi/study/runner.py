@@ -20,14 +20,24 @@ from typing import Iterator
 import numpy as np
 import xarray as xr
 
+from ..results import resample, result_arrays
 from ..system import run_duration
 from ..validate import ConfigError
-from ..results import resample, result_arrays
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
 from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
-from .store import (DONE, FAILED, STORE, check_existing, create, factor_columns, history_coords, read_region,
-                    template, write_region)
+from .store import (
+    DONE,
+    FAILED,
+    STORE,
+    check_existing,
+    create,
+    factor_columns,
+    history_coords,
+    read_region,
+    template,
+    write_region,
+)
 
 log = logging.getLogger("vbi.study")
 SENSITIVITY = "sensitivity.nc"

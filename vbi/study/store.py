@@ -19,8 +19,8 @@ import xarray as xr
 import zarr
 
 from .. import __version__
-from ..validate import ConfigError, get
 from ..results import SIGN_CONVENTION
+from ..validate import ConfigError, get
 from .design import factor_values
 from .spec import ERROR_CHARS, StudySpec, output_meta
 
@@ -53,7 +53,8 @@ def history_coords(spec: StudySpec) -> dict[str, tuple]:
 
     veh = build_vehicle(spec.base)
     return {"wheel": ("wheel", np.arange(veh.n_wheels), {"units": "1", "long_name": "wheel (axle) index, 0 = leading"}),
-            "dof": ("dof", np.array(veh.dof_names, dtype=str), {"units": "1", "long_name": "vehicle degree of freedom"}),
+            "dof": ("dof", np.array(veh.dof_names, dtype=str),
+                    {"units": "1", "long_name": "vehicle degree of freedom"}),
             "dof_units": ("dof", np.array(veh.dof_units, dtype=str), {"units": "1", "long_name": "unit of each DOF"})}
 
 

@@ -23,7 +23,8 @@ Spectral representation
 * ``phi_n`` iid uniform on ``[0, 2 pi)``, drawn in ascending-frequency order
   from ``numpy.random.default_rng(seed)``.
 
-Hence ``variance = sum_n A_n**2 / 2 = int_{Omega_l}^{Omega_u} S dOmega`` exactly.  Because every frequency is an integer multiple of
+Hence ``variance = sum_n A_n**2 / 2 = int_{Omega_l}^{Omega_u} S dOmega`` exactly.  Because every
+frequency is an integer multiple of
 ``dOmega`` the profile is *exactly* periodic with the sampling length
 ``L_s = 2 pi / dOmega`` (about 1773 m for the defaults).
 
