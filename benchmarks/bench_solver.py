@@ -3,7 +3,7 @@
 Run with ``make bench`` (or ``.venv/bin/python benchmarks/bench_solver.py``).  Reports the
 end-to-end ``vbi.simulate`` time (config validation, model build from the per-process cache,
 solve, dataset) and the solver-only time, for each solver and for the full FE bridge.
-Target (issue #2): <= 10 ms per run end to end for the default solver on a 2-core machine.
+Target: <= 10 ms per run end to end for the default solver on a 2-core machine.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Study throughput: ``sobol_rail_car`` at N = 256 (2560 rail-car runs) on 1 and 2 workers.
 
-Targets (issue #3): >= 100 runs/s end to end on 2 workers (store writes included) and >= 1.7x
+Targets: >= 100 runs/s end to end on 2 workers (store writes included) and >= 1.7x
 from 1 to 2 workers.  Reported: the evaluation rate (first batch submitted to last batch
 written) and the wall time including the LocalCluster start and the sensitivity analysis.
 Run: ``make bench`` (or ``.venv/bin/python benchmarks/bench_study.py [N]``).

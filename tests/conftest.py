@@ -97,6 +97,25 @@ def studies(tmp_path, monkeypatch):
     return _write
 
 
+@pytest.fixture()
+def cli(monkeypatch, capsys):
+    """``cli(entry, *argv) -> (exit code, stdout, stderr)``: a console entry point of
+    :mod:`vbi.cli` run in-process (as the installed script calls it)."""
+    import logging
+
+    def _run(entry, *argv):
+        monkeypatch.setattr(sys, "argv", [entry.__name__, *map(str, argv)])
+        code = 0
+        try:
+            entry()
+        except SystemExit as exc:
+            code = exc.code
+        out, err = capsys.readouterr()
+        logging.shutdown()     # close the run's log file (Hydra's handlers)
+        return code, out, err
+    return _run
+
+
 def pytest_report_collectionfinish(config, start_path, items):
     """The number of tests this run executes, printed even with -q."""
     return f"running {len(items)} tests"

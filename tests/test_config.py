@@ -1,8 +1,4 @@
 """Bad input stops with one clear message naming the key; the CLI writes result.nc."""
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +6,7 @@ import xarray as xr
 
 import vbi
 from vbi import ConfigError
+from vbi.cli import run as run_entry
 
 BAD = [
     (["vehicle.body_mass=-1"], "vehicle.body_mass"),
@@ -76,24 +73,13 @@ def test_dataset_contract(run):
     assert float(ds.peak_midspan_acceleration) <= float(ds.peak_midspan_acceleration_unfiltered)
 
 
-def test_vbi_run_writes_result_nc(tmp_path):
-    exe = Path(sys.executable).parent / "vbi-run"
+def test_vbi_run_writes_result_nc(cli, tmp_path):
     out = tmp_path / "x"
-    res = subprocess.run([str(exe), "vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange",
-                          f"hydra.run.dir={out}"], capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr
-    assert "peak_midspan_displacement" in res.stdout
+    code, stdout, err = cli(run_entry, "vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange",
+                            f"hydra.run.dir={out}")
+    assert code == 0, err
+    assert "peak_midspan_displacement" in stdout
     ds = xr.open_dataset(out / "result.nc", engine="h5netcdf")
     same = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange"]))
     np.testing.assert_array_equal(ds.midspan_displacement.values, same.midspan_displacement.values)
     assert ds.midspan_displacement.attrs["units"] == "m"
-
-
-def test_vbi_run_bad_input_exits_cleanly(tmp_path):
-    exe = Path(sys.executable).parent / "vbi-run"
-    res = subprocess.run([str(exe), "vehicle.body_mass=-3", f"hydra.run.dir={tmp_path / 'y'}"],
-                         capture_output=True, text=True, timeout=300, env={**os.environ, "HYDRA_FULL_ERROR": "0"})
-    assert res.returncode == 2
-    assert "vehicle.body_mass = -3" in res.stderr
-    assert "Traceback" not in res.stderr
-    assert not (tmp_path / "y" / "result.nc").exists()

@@ -2,15 +2,14 @@
 is self-contained (parsed with html.parser), and the engineering checks count correctly."""
 import base64
 import json
-import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from conftest import BIN
 from test_study import ISHIGAMI_STUDY, _spec
 
 import vbi
+from vbi.cli import report
 from vbi.report import build_report
 from vbi.report.build import resonance_speeds
 from vbi.report.checks import engineering_checks, phi2
@@ -120,8 +119,8 @@ def test_resonance_speeds_of_the_rail_car():
 def test_run_report(tmp_path):
     ds = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
     ds.to_netcdf(tmp_path / "result.nc", engine="h5netcdf")
-    r = subprocess.run([str(BIN / "vbi-report"), str(tmp_path)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
+    code, out, err = _report(tmp_path)
+    assert code == 0, err
     assert _check_figures(tmp_path) == {"histories"}
     md = (tmp_path / "report.md").read_text()
     assert "`daf`" in md and "deck acceleration" in md and f"{float(ds.daf):.4g}" in md
@@ -137,8 +136,23 @@ def test_morris_report_with_a_python_model(studies, dask_cluster, tmp_path):  # 
 
 
 def test_report_of_an_empty_dir_exits_2(tmp_path):
-    r = subprocess.run([str(BIN / "vbi-report"), str(tmp_path)], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "neither study.zarr nor result.nc" in r.stderr
+    code, out, err = _report(tmp_path)
+    assert code == 2 and "neither study.zarr nor result.nc" in err
+
+
+def _report(run_dir):
+    """``vbi-report <run_dir>`` in-process: (exit code, stdout, stderr)."""
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    code = 0
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            report([str(run_dir)])
+        except SystemExit as exc:
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()
 
 
 def test_checks_count_and_phi2():

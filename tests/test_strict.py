@@ -1,13 +1,11 @@
 """Strict configuration: an unknown key is an error everywhere, naming the key and the closest
 valid one; every user error of a command exits 2 with one message and leaves no run dir."""
-import logging
-import sys
-
 import pytest
 from omegaconf import OmegaConf
 
 import vbi
-from vbi import ConfigError, cli
+from vbi import ConfigError
+from vbi import cli as entry
 
 TYPOS = [
     (["vehicle.bodymass=1"], "vehicle.bodymass: unknown key; did you mean vehicle.body_mass?"),
@@ -50,19 +48,6 @@ def test_the_message_lists_the_valid_keys_of_the_model():
         in str(exc.value)
 
 
-def _cli(monkeypatch, capsys, entry, *argv):
-    """Run a console entry point in-process: (exit code, stdout, stderr)."""
-    monkeypatch.setattr(sys, "argv", [entry.__name__, *argv])
-    code = 0
-    try:
-        entry()
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    logging.shutdown()
-    return code, out, err
-
-
 @pytest.mark.parametrize("argv,key", [
     (["+vehicle.bodymass=1"], "vehicle.bodymass"), (["+speedkmh=200"], "speedkmh"),
     (["vehicle.bodymass=1"], "vehicle.bodymass"), (["vehicle=bicycle"], "vehicle/bicycle"),
@@ -70,9 +55,9 @@ def _cli(monkeypatch, capsys, entry, *argv):
     (["-m", "speed_kmh=100,200", "+vehicle.bodymass=1"], "vehicle.bodymass"),
     (["solver=coupled,lagrange"], "solver=coupled,lagrange"),
 ])
-def test_vbi_run_user_errors_exit_2_with_one_line_and_no_run_dir(monkeypatch, capsys, tmp_path, argv, key):
+def test_vbi_run_user_errors_exit_2_with_one_line_and_no_run_dir(cli, tmp_path, argv, key):
     run_dir = tmp_path / "run"
-    code, out, err = _cli(monkeypatch, capsys, cli.run, *argv, f"hydra.run.dir={run_dir}",
+    code, out, err = cli(entry.run, *argv, f"hydra.run.dir={run_dir}",
                           f"hydra.sweep.dir={tmp_path / 'sweep'}")
     assert code == 2
     assert err.startswith("vbi-run: error: ") and key in err and len(err.strip().splitlines()) == 1
@@ -80,17 +65,17 @@ def test_vbi_run_user_errors_exit_2_with_one_line_and_no_run_dir(monkeypatch, ca
     assert not run_dir.exists() and not (tmp_path / "sweep").exists()
 
 
-def test_vbi_run_failure_while_running_leaves_no_run_dir(monkeypatch, capsys, tmp_path):
+def test_vbi_run_failure_while_running_leaves_no_run_dir(cli, tmp_path):
     run_dir = tmp_path / "run"
-    code, out, err = _cli(monkeypatch, capsys, cli.run, "vehicle=generic", "vehicle.damping=[[-5e6,5e6],[5e6,-5e6]]",
+    code, out, err = cli(entry.run, "vehicle=generic", "vehicle.damping=[[-5e6,5e6],[5e6,-5e6]]",
                           f"hydra.run.dir={run_dir}")
     assert code == 2 and "the state became non-finite" in err and "Traceback" not in err
     assert not run_dir.exists()
 
 
-def test_vbi_run_log_holds_the_summary(monkeypatch, capsys, tmp_path):
+def test_vbi_run_log_holds_the_summary(cli, tmp_path):
     run_dir = tmp_path / "run"
-    code, out, err = _cli(monkeypatch, capsys, cli.run, "vehicle=moving_force", "speed_kmh=100",
+    code, out, err = cli(entry.run, "vehicle=moving_force", "speed_kmh=100",
                           f"hydra.run.dir={run_dir}")
     assert code == 0, err
     log = (run_dir / "vbi-run.log").read_text()
@@ -102,13 +87,14 @@ def test_vbi_run_log_holds_the_summary(monkeypatch, capsys, tmp_path):
 @pytest.mark.parametrize("argv,message", [
     (["study=sobol_rail_car", "study.nn=8"], "study.nn"),
     (["study=sobol_rail_car", "+vehicle.bodymass=1"], "vehicle.bodymass: unknown key; did you mean vehicle.body_mass?"),
+    (["study=sobol_rail_car", "study.n=100"], "study.n: 100: a Sobol design needs a power of 2"),
     (["study=../../etc/x"], "a study is named by its file name"),
     (["study=no_such_study"], "study = 'no_such_study': no such study file"),
     ([], "name the study to run"),
 ])
-def test_vbi_study_user_errors_exit_2(monkeypatch, capsys, tmp_path, argv, message):
+def test_vbi_study_user_errors_exit_2(cli, tmp_path, argv, message):
     run_dir = tmp_path / "run"
-    code, out, err = _cli(monkeypatch, capsys, cli.study, *argv, f"hydra.run.dir={run_dir}")
+    code, out, err = cli(entry.study, *argv, f"hydra.run.dir={run_dir}")
     assert code == 2 and err.startswith("vbi-study: error: ") and message in err, err
     assert "Traceback" not in err and not run_dir.exists()
 

@@ -270,14 +270,6 @@ def test_worker_killed_mid_study(rail_reference, dask_cluster, tmp_path):
     assert _store_bytes(tmp_path / STORE) == _store_bytes(rail_reference / STORE)
 
 
-def test_cli_bad_input_exits_2_without_traceback(tmp_path):
-    r = subprocess.run([str(BIN / "vbi-study"), "study=sobol_rail_car", "study.n=100", f"hydra.run.dir={tmp_path}"],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2
-    assert "study.n: 100: a Sobol design needs a power of 2" in r.stderr and "Traceback" not in r.stderr
-    assert not (tmp_path / STORE).exists()
-
-
 @pytest.mark.slow
 def test_study_multirun_on_the_dask_launcher(tmp_path):
     """``vbi-study -m hydra/launcher=dask solver=coupled,lagrange``: both studies run their batches
@@ -292,7 +284,7 @@ def test_study_multirun_on_the_dask_launcher(tmp_path):
     for ds in runs.values():
         assert set(ds.status.values) == {DONE} and ds.sizes["sample"] == 20
     a, b = (runs[k].peak_midspan_displacement.values for k in sorted(runs))
-    np.testing.assert_allclose(a, b, rtol=2e-3)     # coupled and lagrange agree (issue #2: <= 0.02 %)
+    np.testing.assert_allclose(a, b, rtol=2e-3)     # coupled and lagrange agree (README: <= 0.02 %)
 
 
 def test_client_side_writes_give_the_same_store(studies, dask_cluster, tmp_path):
@@ -303,10 +295,10 @@ def test_client_side_writes_give_the_same_store(studies, dask_cluster, tmp_path)
     assert _store_bytes(tmp_path / "client" / STORE) == _store_bytes(tmp_path / "workers" / STORE)
 
 
-def test_unreadable_study_file_is_named(tmp_path):
-    (tmp_path / "broken.yaml").write_text("study: {design: sobol\n")
-    env = {**os.environ, "VBI_STUDY_PATH": str(tmp_path)}
-    r = subprocess.run([str(BIN / "vbi-study"), "study=broken"], capture_output=True, text=True, timeout=60,
-                       env=env, cwd=tmp_path)
-    assert r.returncode == 2 and "broken.yaml: not a readable study file" in r.stderr
-    assert "Traceback" not in r.stderr
+def test_unreadable_study_file_is_named(cli, studies):
+    from vbi.cli import study
+
+    studies("broken", "study: {design: sobol\n")
+    code, out, err = cli(study, "study=broken")
+    assert code == 2 and "broken.yaml: not a readable study file" in err
+    assert "Traceback" not in err

@@ -69,7 +69,7 @@ def test_band_variance_magnitudes():
         # crude hand estimate: keep only the 1/(Omega^2 + Omega_r^2) factor (Omega_c -> inf)
         # and integrate to infinity.  It omits the partial-fraction term
         # -1/(Omega^2 + Omega_c^2), worth ~ A_v/Omega_c * pi/2 = 5.2 % of the band variance,
-        # so the 2 % tolerance of the brief is not attainable for it; 6 % is asserted.
+        # so a 2 % tolerance is not attainable for it; 6 % is asserted.
         crude = a_v / OMEGA_R * (math.pi / 2 - math.atan(OMEGA_L / OMEGA_R))
         # two-term hand estimate (both partial fractions, upper limit -> inf): within 2 %
         two_term = crude - a_v / OMEGA_C * (math.pi / 2 - math.atan(OMEGA_L / OMEGA_C))

@@ -1,0 +1,337 @@
+"""The 2D Euler–Bernoulli beam bridge (``bridge.type: beam``, the default).
+
+A multi-span beam discretised with Hermite-cubic elements (two DOFs per node: vertical
+displacement ``w`` and rotation ``theta = dw/dx``), consistent mass, per-span or per-element
+properties, pinned, fixed or free supports, Rayleigh damping on modes 1 and 2 (thesis Eq. 2.9),
+and a modal reduction (or all free nodal DOFs) chosen by :mod:`vbi.discretisation`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+
+import numpy as np
+import scipy.linalg as sla
+from numba import njit
+
+from .. import discretisation
+from ..validate import ConfigError, Node
+from . import BridgeModel, en1990_cutoff, rayleigh_pair
+
+SUPPORT_TYPES = ("pinned", "fixed", "free")
+KEYS = ("spans", "E", "I", "mass_per_length", "supports", "damping_ratio", "n_elements", "modes", "output_x")
+
+
+def element_matrices(h: float, EI: float, m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of one Hermite beam element.
+
+    Parameters
+    ----------
+    h : element length [m]
+    EI : bending stiffness [N m^2]
+    m : mass per unit length [kg/m]
+
+    Returns
+    -------
+    k, mass : (4, 4) arrays for DOFs ``(w_A, theta_A, w_B, theta_B)``.
+    """
+    k = EI / h**3 * np.array(
+        [[12, 6 * h, -12, 6 * h],
+         [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+         [-12, -6 * h, 12, -6 * h],
+         [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
+    )
+    # m L_e / 420: the thesis's Eq. 4.11 omits L_e (docs/thesis-departures.md)
+    mass = m * h / 420.0 * np.array(
+        [[156, 22 * h, 54, -13 * h],
+         [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+         [54, 13 * h, 156, -22 * h],
+         [-13 * h, -3 * h * h, -22 * h, 4 * h * h]]
+    )
+    return k, mass
+
+
+def hermite(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Hermite shape functions and their first two x-derivatives.
+
+    Parameters
+    ----------
+    xi : local coordinate in [0, 1] (any shape)
+    h : element length (broadcastable to ``xi``)
+
+    Returns
+    -------
+    N : array of shape ``xi.shape + (3, 4)``; ``N[..., d, j]`` is the d-th x-derivative of the
+        shape function of local DOF j (``w_A, theta_A, w_B, theta_B``).
+    """
+    xi = np.asarray(xi, dtype=float)
+    h = np.broadcast_to(np.asarray(h, dtype=float), xi.shape)
+    out = _hermite_flat(np.ascontiguousarray(xi).ravel(), np.ascontiguousarray(h).ravel())
+    return out.reshape(xi.shape + (3, 4))
+
+
+@njit(cache=True)
+def _hermite_flat(xi: np.ndarray, h: np.ndarray) -> np.ndarray:
+    # compiled: the contact tables evaluate this at every wheel and time step of every run
+    out = np.empty((xi.size, 3, 4))
+    for i in range(xi.size):
+        x, L = xi[i], h[i]
+        x2 = x * x
+        x3 = x2 * x
+        out[i, 0, 0] = 1 - 3 * x2 + 2 * x3
+        out[i, 0, 1] = L * (x - 2 * x2 + x3)
+        out[i, 0, 2] = 3 * x2 - 2 * x3
+        out[i, 0, 3] = L * (x3 - x2)
+        out[i, 1, 0] = (-6 * x + 6 * x2) / L
+        out[i, 1, 1] = 1 - 4 * x + 3 * x2
+        out[i, 1, 2] = (6 * x - 6 * x2) / L
+        out[i, 1, 3] = 3 * x2 - 2 * x
+        out[i, 2, 0] = (-6 + 12 * x) / (L * L)
+        out[i, 2, 1] = (-4 + 6 * x) / L
+        out[i, 2, 2] = (6 - 12 * x) / (L * L)
+        out[i, 2, 3] = (6 * x - 2) / L
+    return out
+
+
+@dataclass
+class Beam:
+    """A multi-span Euler–Bernoulli beam assembled from Hermite elements.
+
+    Parameters
+    ----------
+    node_x : node coordinates [m], strictly increasing, starting at 0
+    EI : bending stiffness per element [N m^2]
+    mass_per_length : mass per unit length per element [kg/m]
+    supports : mapping node index -> support type (``pinned``: w = 0; ``fixed``: w = theta = 0)
+    """
+
+    node_x: np.ndarray
+    EI: np.ndarray
+    mass_per_length: np.ndarray
+    supports: dict[int, str]
+    K: np.ndarray = field(init=False, repr=False)
+    M: np.ndarray = field(init=False, repr=False)
+    free: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.node_x = np.asarray(self.node_x, dtype=float)
+        n_el = self.node_x.size - 1
+        self.EI = np.broadcast_to(np.asarray(self.EI, dtype=float), (n_el,)).copy()
+        self.mass_per_length = np.broadcast_to(np.asarray(self.mass_per_length, dtype=float), (n_el,)).copy()
+        n = 2 * self.node_x.size
+        self.K = np.zeros((n, n))
+        self.M = np.zeros((n, n))
+        for e, h in enumerate(np.diff(self.node_x)):
+            k, m = element_matrices(h, self.EI[e], self.mass_per_length[e])
+            d = slice(2 * e, 2 * e + 4)
+            self.K[d, d] += k
+            self.M[d, d] += m
+        fixed = []
+        for node, kind in self.supports.items():
+            if kind in ("pinned", "fixed"):
+                fixed.append(2 * node)
+            if kind == "fixed":
+                fixed.append(2 * node + 1)
+        self.free = np.setdiff1d(np.arange(n), fixed)
+
+    @property
+    def length(self) -> float:
+        return float(self.node_x[-1] - self.node_x[0])
+
+    @property
+    def n_elements(self) -> int:
+        return self.node_x.size - 1
+
+    @property
+    def element_dofs(self) -> np.ndarray:
+        """(n_elements, 4) global DOF indices of each element."""
+        e = np.arange(self.n_elements)
+        return np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
+
+    def modes(self, n_modes: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Natural frequencies [Hz] and mass-normalised mode shapes on all nodal DOFs.
+
+        Returns
+        -------
+        freqs : (n_modes,) ascending
+        phi : (n_dofs, n_modes), zero on restrained DOFs, ``phi.T @ M @ phi = I``
+        """
+        f = self.free
+        nf = f.size if n_modes is None else min(n_modes, f.size)
+        w2, v = sla.eigh(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)], subset_by_index=[0, nf - 1])
+        phi = np.zeros((self.M.shape[0], nf))
+        phi[f] = v
+        return np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi), phi
+
+    def shape_at(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element index and Hermite values at positions ``x`` (clipped to the beam)."""
+        x = np.clip(np.asarray(x, dtype=float), self.node_x[0], self.node_x[-1])
+        e = np.clip(np.searchsorted(self.node_x, x, side="right") - 1, 0, self.n_elements - 1)
+        h = np.diff(self.node_x)[e]
+        xi = (x - self.node_x[e]) / h
+        return e, hermite(xi, h)
+
+    def interpolation_vector(self, x: float, derivative: int = 0) -> np.ndarray:
+        """Row vector ``w(x)`` on all nodal DOFs: ``w(x) . u`` is the displacement (or slope...)."""
+        e, N = self.shape_at(np.array([x]))
+        out = np.zeros(self.M.shape[0])
+        out[self.element_dofs[e[0]]] = N[0, derivative]
+        return out
+
+    def static_influence_line(self, x_out: float) -> tuple[np.ndarray, np.ndarray]:
+        """Nodal displacement field whose value at x is the static deflection at ``x_out`` under a
+        unit downward point load at x (Maxwell reciprocity: one solve instead of one per x)."""
+        f = self.free
+        rhs = self.interpolation_vector(x_out)[f]
+        u = np.zeros(self.M.shape[0])
+        u[f] = sla.solve(self.K[np.ix_(f, f)], rhs, assume_a="pos")
+        return u
+
+
+def build_beam(
+    spans: list[float],
+    EI: float | list[float],
+    mass_per_length: float | list[float],
+    elements_per_span: int | list[int],
+    supports: str | list[str] = "pinned",
+) -> Beam:
+    """Build a multi-span beam with supports at every span end.
+
+    ``EI`` and ``mass_per_length`` are scalars or one value per span; ``supports`` is one type for
+    every support or a list of ``len(spans) + 1`` types (``pinned``, ``fixed``, ``free``).
+    """
+    n_sp = len(spans)
+    per_span = lambda v: list(np.broadcast_to(np.asarray(v), (n_sp,)))  # noqa: E731
+    n_el = [int(n) for n in per_span(elements_per_span)]
+    sup = [supports] * (n_sp + 1) if isinstance(supports, str) else list(supports)
+    xs, EIe, me, sup_nodes = [0.0], [], [], {0: sup[0]}
+    for s, (L, ne, ei, m) in enumerate(zip(spans, n_el, per_span(EI), per_span(mass_per_length))):
+        x0 = xs[-1]
+        xs.extend(x0 + L * np.arange(1, ne + 1) / ne)
+        EIe += [ei] * ne
+        me += [m] * ne
+        sup_nodes[len(xs) - 1] = sup[s + 1]
+    return Beam(np.array(xs), np.array(EIe), np.array(me), sup_nodes)
+
+
+def make_bridge_model(beam: Beam, damping_ratio: float, n_modes: int | None, x_out: float) -> BridgeModel:
+    """Reduce a beam to generalised coordinates and add Rayleigh damping on modes 1 and 2.
+
+    Parameters
+    ----------
+    n_modes : number of retained modes, or ``None`` for the full set of free nodal DOFs.
+    """
+    freqs, phi = beam.modes()
+    om = 2 * np.pi * freqs
+    a0, a1 = rayleigh_pair(damping_ratio, freqs)
+    f_cut = en1990_cutoff(freqs)
+    if n_modes is None:
+        T = np.zeros((beam.M.shape[0], beam.free.size))
+        T[beam.free, np.arange(beam.free.size)] = 1.0
+        M = beam.M[np.ix_(beam.free, beam.free)]
+        K = beam.K[np.ix_(beam.free, beam.free)]
+        modal = False
+    else:
+        T = phi[:, :n_modes]
+        M = np.eye(n_modes)
+        K = np.diag(om[:n_modes] ** 2)
+        modal = True
+    C = a0 * M + a1 * K
+    B = np.stack([T[d] for d in beam.element_dofs])  # (n_el, 4, n_q)
+    w_full = beam.interpolation_vector(x_out)
+    w_out = w_full @ T
+    # acceleration filtered to modes <= f_cut:  a = sum_sel phi_n(x_out) * (phi_n^T M_nodal u_ddot)
+    sel = freqs <= f_cut * (1 + 1e-9)
+    Mn = beam.M @ T                          # nodal mass times T: maps q_ddot to nodal inertia
+    w_out_en = (w_full @ phi[:, sel]) @ (phi[:, sel].T @ Mn)
+    return BridgeModel(
+        beam=beam, T=T, M=M, C=C, K=K, B=B, freqs=freqs, phi=phi, rayleigh=(a0, a1),
+        damping_ratio=damping_ratio, modal=modal, x_out=x_out, w_out=w_out, w_out_en=w_out_en,
+        f_cut_en=f_cut, influence=beam.static_influence_line(x_out),
+    )
+
+
+# ------------------------------------------------------------------ the bridge type "beam"
+@dataclass(frozen=True)
+class BeamSpec:
+    """Validated, hashable beam parameters (the cache key for built bridge models)."""
+
+    spans: tuple[float, ...]
+    EI: tuple[float, ...]
+    m: tuple[float, ...]
+    supports: tuple[str, ...]
+    damping_ratio: float
+    n_elements: int | None
+    modes: int | str   # int, "auto" or "full"
+    output_x: float | None
+
+
+def spec(node: Node) -> BeamSpec:
+    """Check the ``bridge`` keys of a beam."""
+    spans = node.get("spans")
+    if not isinstance(spans, list) or not spans:
+        raise ConfigError(f"{node.key('spans')} = {spans!r}: must be a non-empty list of span lengths > 0 [m]")
+    spans_v = node.per_span("spans", len(spans), gt=0)
+    n = len(spans_v)
+    E = node.per_span("E", n, gt=0)
+    I = node.per_span("I", n, gt=0)
+    m = node.per_span("mass_per_length", n, gt=0)
+    sup = node.get("supports", "pinned")
+    sups = [sup] * (n + 1) if isinstance(sup, str) else sup
+    if not isinstance(sups, list) or len(sups) != n + 1 or any(s not in SUPPORT_TYPES for s in sups):
+        raise ConfigError(f"{node.key('supports')} = {sup!r}: must be pinned, fixed or free, or a list of "
+                          f"{n + 1} of them")
+    n_el = None if node.get("n_elements", "auto") == "auto" else node.integer("n_elements", ge=2)
+    modes = node.get("modes", "auto")
+    if modes not in ("auto", "full"):
+        if not (isinstance(modes, int) and not isinstance(modes, bool) and modes >= 1):
+            raise ConfigError(f"{node.key('modes')} = {modes!r}: must be auto, full or an integer >= 1")
+    xo = None if node.get("output_x", "auto") == "auto" else node.number("output_x", gt=0, lt=sum(spans_v))
+    return BeamSpec(tuple(spans_v), tuple(e * i for e, i in zip(E, I)), tuple(m), tuple(sups),
+                    node.number("damping_ratio", ge=0, lt=1, default=0.0), n_el, modes, xo)
+
+
+def build(node: Node, f_max: float | None) -> BridgeModel:
+    """The beam of ``node`` resolved up to ``f_max`` [Hz], or its coarse model (``None``)."""
+    s = spec(node)
+    if f_max is None:
+        # f1..f3 converge fast: a coarse mesh with 3 modes gives f1 and the EN cut-off
+        return model(replace(s, damping_ratio=0.0, n_elements=None, modes=3), 1.0)
+    return model(s, round(f_max, 6))
+
+
+def model(spec: BeamSpec, f_max: float) -> BridgeModel:
+    """Bridge model of a spec for the highest frequency that matters, ``f_max`` [Hz].
+
+    The mesh, its modes and the reduced model are cached per process by (spec, elements,
+    modes), which f_max only selects: a sweep over speed, vehicle or bridge damping reuses them
+    and only forms a new ``C``.
+    """
+    n_el = (discretisation.elements_per_span(spec.spans, spec.EI, spec.m, f_max) if spec.n_elements is None
+            else (spec.n_elements,) * len(spec.spans))
+    undamped = replace(spec, damping_ratio=0.0)
+    freqs = _beam(undamped, n_el)[1]
+    if spec.modes == "full":
+        n_modes = None
+    else:
+        n_modes = spec.modes if spec.modes != "auto" else discretisation.retained_modes(freqs, f_max)
+        if n_modes > freqs.size:
+            raise ConfigError(f"bridge.modes = {n_modes}: must be <= {freqs.size} (free DOFs of the mesh)")
+    reduced = _reduced(undamped, n_el, n_modes)
+    return reduced.with_damping(spec.damping_ratio) if spec.damping_ratio > 0 else reduced
+
+
+@lru_cache(maxsize=64)
+def _beam(spec: BeamSpec, n_el: tuple[int, ...]):
+    """The FE beam of a spec and mesh, and its natural frequencies."""
+    beam = build_beam(list(spec.spans), list(spec.EI), list(spec.m), list(n_el), list(spec.supports))
+    if beam.free.size == 0 or np.linalg.matrix_rank(beam.K[np.ix_(beam.free, beam.free)]) < beam.free.size:
+        raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
+                          "(not enough supports); use pinned or fixed supports")
+    return beam, beam.modes()[0]
+
+
+@lru_cache(maxsize=64)
+def _reduced(spec: BeamSpec, n_el: tuple[int, ...], n_modes: int | None) -> BridgeModel:
+    x_out = spec.output_x if spec.output_x is not None else spec.spans[0] / 2
+    return make_bridge_model(_beam(spec, n_el)[0], 0.0, n_modes, x_out)

@@ -1,0 +1,222 @@
+"""Command-line entry points: thin Hydra apps (``vbi-run``, ``vbi-study``) and ``vbi-report``.
+
+Before Hydra starts an app (and creates its run dir), the command line is composed and
+validated exactly as :func:`vbi.compose` does it, for every job of a multirun: a user error
+exits with status 2 and one message, and writes nothing.  An error found while running (an
+unstable state) also exits 2 and removes what Hydra wrote into a run dir that holds no result.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import sys
+from pathlib import Path
+from typing import Callable
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from .config import CONF_PATH, compose
+from .validate import ConfigError
+
+USER_ERRORS = (ConfigError, FloatingPointError)
+# Hydra prints these itself and starts no app
+_INFO_FLAGS = ("-h", "--help", "--hydra-help", "--version", "-c", "--cfg", "-i", "--info", "-sc",
+               "--shell-completion", "-cp", "--config-path", "-cn", "--config-name", "-cd", "--config-dir")
+SUMMARY = [
+    ("peak_midspan_displacement", 1e3, "mm"),
+    ("peak_static_midspan_displacement", 1e3, "mm"),
+    ("daf", 1.0, "-"),
+    ("peak_midspan_acceleration", 1.0, "m/s^2"),
+    ("peak_midspan_acceleration_unfiltered", 1.0, "m/s^2"),
+    ("peak_body_acceleration", 1.0, "m/s^2"),
+    ("max_contact_gap", 1.0, "m"),
+]
+log = logging.getLogger("vbi")
+
+
+def summary_table(ds) -> str:
+    """A short plain-text table of the run's scalar results."""
+    head = (f"vbi-run: {ds.attrs['vehicle']} at {float(ds.speed) * 3.6:g} km/h, solver {ds.attrs['solver']}, "
+            f"dt = {ds.attrs['time_step']:.3g} s, {ds.time.size} steps, bridge {ds.attrs['bridge_reduction']} "
+            f"({ds.attrs['bridge_n_dofs']} DOFs, {ds.attrs['bridge_n_elements']} elements)")
+    rows = [f"  {name:<38s} {float(ds[name]) * scale:>12.5g} {unit}" for name, scale, unit in SUMMARY]
+    rows.append(f"  {'en_cutoff_frequency':<38s} {float(ds.en_cutoff_frequency):>12.5g} Hz")
+    return "\n".join([head, *rows])
+
+
+# ---------------------------------------------------------------------- before Hydra starts
+def job_overrides(argv: list[str]) -> list[list[str]] | None:
+    """The configuration overrides of every job a Hydra command line would run (sweeps
+    expanded one factor at a time: each value is checked once), without Hydra's own
+    ``hydra.*`` overrides; None when Hydra only prints (``--help``, ``--cfg``, ...)."""
+    from hydra._internal.utils import get_args_parser
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    if any(a in _INFO_FLAGS or a.split("=", 1)[0] in _INFO_FLAGS for a in argv):
+        return None
+    args, _ = get_args_parser().parse_known_args(argv)
+    try:
+        parsed = OverridesParser.create().parse_overrides(args.overrides)
+    except HydraException as exc:
+        raise ConfigError(" ".join(str(exc).split())) from None
+    base: list[str] = []
+    sweeps: list[tuple[int, str, list[str]]] = []
+    for o in parsed:
+        if o.key_or_group.startswith("hydra"):
+            continue
+        if args.multirun and o.is_sweep_override():
+            try:
+                values = list(o.sweep_string_iterator())
+            except Exception:  # noqa: BLE001 - glob sweeps need Hydra's config loader: Hydra checks them
+                base.append(o.input_line)
+                continue
+            sweeps.append((len(base), o.get_key_element(), values))
+            base.append(f"{o.get_key_element()}={values[0]}")
+        else:
+            base.append(o.input_line)
+    jobs = [base]
+    for i, key, values in sweeps:
+        jobs += [base[:i] + [f"{key}={v}"] + base[i + 1:] for v in values[1:]]
+    return jobs
+
+
+def _check_first(prog: str, check: Callable[[list[str]], None], argv: list[str]) -> None:
+    try:
+        jobs = job_overrides(argv)
+        for job in jobs or ():
+            check(job)
+    except ConfigError as exc:
+        _exit(prog, exc)
+
+
+def _exit(prog: str, exc: BaseException) -> None:
+    print(f"{prog}: error: {exc}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) -> None:
+    """Exit 2; a run dir without a result keeps nothing of this attempt (Hydra's ``.hydra/``
+    and the log)."""
+    if not (run_dir / result).exists():
+        shutil.rmtree(run_dir / ".hydra", ignore_errors=True)
+        logging.shutdown()
+        (run_dir / f"{prog}.log").unlink(missing_ok=True)
+        try:
+            run_dir.rmdir()   # only if now empty
+        except OSError:
+            pass
+    _exit(prog, exc)
+
+
+# -------------------------------------------------------------------------------- vbi-run
+def _check_run(overrides: list[str]) -> None:
+    from .system import validate
+
+    validate(compose(overrides))
+
+
+@hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
+def _run(cfg: DictConfig) -> None:
+    from .simulate import simulate
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        ds = simulate(cfg)
+    except USER_ERRORS as exc:
+        _fail_in_run_dir("vbi-run", exc, run_dir, "result.nc")
+    out = run_dir / "result.nc"
+    tmp = out.with_name(f".result.nc.{os.getpid()}.tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, out)
+    log.info("%s\n  result: %s", summary_table(ds), out)
+
+
+def run() -> None:
+    """``vbi-run``: simulate one configuration and write ``result.nc`` in the Hydra run dir."""
+    _check_first("vbi-run", _check_run, sys.argv[1:])
+    _run()
+
+
+# ------------------------------------------------------------------------------ vbi-study
+def _check_study(overrides: list[str]) -> None:
+    from .study import compose_study, load_study
+
+    names = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "study"]
+    if not names:
+        from .study.spec import shipped_studies
+
+        raise ConfigError(f"study: name the study to run, e.g. vbi-study study=sobol_rail_car; shipped studies: "
+                          f"{', '.join(shipped_studies())}")
+    load_study(compose_study(names[-1], [o for o in overrides if o.split("=", 1)[0] != "study"]))
+
+
+@hydra.main(config_path=CONF_PATH, config_name="study", version_base="1.3")
+def _study(cfg: DictConfig) -> None:
+    from .study import load_study, run_study
+    from .study.runner import SENSITIVITY
+    from .study.store import STORE, read_region
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        spec = load_study(cfg)
+        ds = run_study(spec, run_dir)
+    except USER_ERRORS as exc:
+        _fail_in_run_dir("vbi-study", exc, run_dir, STORE)
+    except KeyboardInterrupt:
+        print(f"vbi-study: interrupted; finished batches are kept in {run_dir}: run the same command "
+              "again to resume", file=sys.stderr)
+        sys.exit(130)
+    status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
+    lines = [f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
+             f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)",
+             f"  store: {run_dir / STORE}   (vbi.open_study({str(run_dir)!r}))"]
+    if (run_dir / SENSITIVITY).exists():
+        lines.append(f"  sensitivity: {run_dir / SENSITIVITY}")
+    if spec.report:
+        from .report import build_report
+
+        lines.append(f"  report: {build_report(run_dir)}")
+    log.info("\n".join(lines))
+
+
+def study() -> None:
+    """``vbi-study study=<name>``: run or resume a parametric study in the Hydra run dir."""
+    from .study import register_studies
+
+    _check_first("vbi-study", _check_study, sys.argv[1:])
+    try:
+        register_studies(requested_studies(sys.argv[1:]))
+    except ConfigError as exc:
+        _exit("vbi-study", exc)
+    _study()
+
+
+def requested_studies(argv: list[str]) -> list[str]:
+    """The study names a command line asks for (``study=a`` or the sweep ``study=a,b``)."""
+    names = []
+    for job in job_overrides(argv) or [[a for a in argv if a.startswith("study=")]]:
+        names += [o.split("=", 1)[1] for o in job if o.split("=", 1)[0] == "study"]
+    return sorted(set(names))
+
+
+# ----------------------------------------------------------------------------- vbi-report
+def report(argv: list[str] | None = None) -> None:
+    """``vbi-report <run dir>``: figures, report.md and report.html of a study or a run."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="vbi-report", description=report.__doc__)
+    parser.add_argument("run_dir", help="a vbi-study run dir (study.zarr) or a vbi-run dir (result.nc)")
+    parser.add_argument("--out", help="write the report here instead of into the run dir")
+    args = parser.parse_args(argv)
+    from .report import build_report
+
+    try:
+        out = build_report(args.run_dir, args.out)
+    except (FileNotFoundError, ConfigError) as exc:
+        _exit("vbi-report", exc)
+    print(f"vbi-report: {out}")
+    print(f"  markdown: {out.with_suffix('.md')}   figures: {out.parent / 'figures'}")

@@ -1,0 +1,12 @@
+# Thesis Table 4-3 (the Yang & Yau 1997 benchmark beam): f1 = 4.778 Hz
+name: thesis_25m
+type: beam                # 2D Euler-Bernoulli beam (vbi.bridge.beam)
+spans: [25.0]             # span lengths [m]
+E: 2.87e9                 # Young's modulus [Pa] (scalar or one value per span)
+I: 2.9                    # second moment of area [m^4] (scalar or per span)
+mass_per_length: 2303.0   # [kg/m] (scalar or per span)
+supports: pinned          # pinned | fixed | free, or a list with one entry per support
+damping_ratio: 0.0        # Rayleigh damping ratio on modes 1 and 2 (Eqs. 2.7-2.9)
+n_elements: auto          # elements per span: auto (from the retained modes) or an integer
+modes: auto               # modal reduction: auto, an integer, or full (all nodal DOFs)
+output_x: auto            # response point [m]; auto = middle of the first span

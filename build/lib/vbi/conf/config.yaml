@@ -1,0 +1,15 @@
+# vbi-run: one vehicle crossing one bridge at constant speed.
+defaults:
+  - vbi_run_schema       # typed top level (vbi/config.py: RunSchema)
+  - bridge: thesis_25m
+  - vehicle: sprung_mass
+  - track: smooth
+  - solver: lagrange
+  - _self_
+
+speed_kmh: 100.0          # vehicle speed [km/h]
+
+hydra:
+  job:
+    name: vbi-run            # the log file is <run dir>/vbi-run.log
+    chdir: false

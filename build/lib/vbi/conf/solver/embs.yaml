@@ -1,0 +1,5 @@
+defaults:
+  - /base/newmark@_here_
+  - _self_
+
+name: embs

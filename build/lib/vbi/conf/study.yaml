@@ -1,0 +1,22 @@
+# vbi-study: a parametric study over the vbi-run configuration; `study=<name>` loads
+# studies/<name>.yaml (also searched: ./studies and $VBI_STUDY_PATH). See studies/README.md.
+defaults:
+  - vbi_study_schema       # typed settings (vbi/study/spec.py): study.n=64.5 is rejected
+  - bridge: thesis_25m     # the base run, as in vbi-run; a study file overrides these
+  - vehicle: sprung_mass
+  - track: smooth
+  - solver: lagrange
+  - study: ???
+  - _self_
+
+speed_kmh: 100.0
+
+hydra:
+  run:
+    dir: outputs/studies/${hydra:runtime.choices.study}
+  sweep:
+    dir: multirun/studies/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}    # e.g. solver=coupled,study=sobol_rail_car
+  job:
+    name: vbi-study          # the log file is <run dir>/vbi-study.log
+    chdir: false

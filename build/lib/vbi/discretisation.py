@@ -1,0 +1,71 @@
+"""The discretisation policy: from the physics of a run to its time step, retained modes and mesh.
+
+The highest frequency that matters is ``f_max = max(EN 1990 cut-off of the bridge, highest
+vehicle frequency with the wheels held, v * omega_max / 2 pi of the irregularity)``.  From it:
+
+- the time step ``dt = 1 / (STEPS_PER_PERIOD f_max)``; a user ``dt`` coarser than
+  ``1 / (MIN_STEPS_PER_PERIOD f_max)`` cannot resolve the model and is refused;
+- the retained bridge modes: those up to ``MODAL_FACTOR f_max`` (at least 3);
+- the mesh: ``ELEMENTS_PER_HALF_WAVE`` elements per half-wave of the highest retained mode on
+  the softest span (at least 10 per span, an even number so that midspan is a node); the
+  frequencies of the retained modes are then within about 0.03 % (see the bridge tests).
+
+Every function here works on numbers, not on a configuration, so the policy is testable alone.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+
+from .validate import ConfigError
+
+STEPS_PER_PERIOD = 40        # default dt = 1 / (STEPS_PER_PERIOD * f_max)
+MIN_STEPS_PER_PERIOD = 5     # a user dt coarser than this cannot resolve the model
+MODAL_FACTOR = 3.0           # auto modal reduction keeps modes up to MODAL_FACTOR * f_max
+ELEMENTS_PER_HALF_WAVE = 4   # of the highest retained mode
+MIN_ELEMENTS_PER_SPAN = 10
+MIN_AUTO_MODES = 3
+
+
+def highest_frequency(f_cut_en: float, f_vehicle: float, speed: float, omega_max: float) -> float:
+    """``f_max`` [Hz] from the EN cut-off [Hz], the vehicle's highest frequency [Hz], the speed
+    [m/s] and the highest spatial angular frequency of the profile [rad/m]."""
+    return max(f_cut_en, f_vehicle, speed * omega_max / (2 * np.pi))
+
+
+def time_step(f_max: float, dt: float | None = None) -> float:
+    """The default time step for ``f_max``, or the user's ``dt`` if it resolves the model."""
+    auto = 1.0 / (STEPS_PER_PERIOD * f_max)
+    if dt is None:
+        return auto
+    limit = 1.0 / (MIN_STEPS_PER_PERIOD * f_max)
+    if dt > limit:
+        raise ConfigError(f"solver.dt = {dt}: cannot resolve the model; must be <= {limit:.4g} s = "
+                          f"1/({MIN_STEPS_PER_PERIOD} f_max), f_max = {f_max:.4g} Hz (default: auto = {auto:.4g} s)")
+    return dt
+
+
+def elements_per_span(spans: tuple[float, ...], EI: tuple[float, ...], m: tuple[float, ...],
+                      f_max: float) -> tuple[int, ...]:
+    """Elements per span that resolve the modes up to ``MODAL_FACTOR f_max`` [Hz]."""
+    f_keep = MODAL_FACTOR * f_max
+    # bending wave number of the highest kept mode on the softest/heaviest span
+    k = max((2 * np.pi * f_keep) ** 0.5 * (mi / ei) ** 0.25 for ei, mi in zip(EI, m))
+    h = np.pi / k / ELEMENTS_PER_HALF_WAVE
+    return tuple(max(MIN_ELEMENTS_PER_SPAN, 2 * math.ceil(L / h / 2)) for L in spans)
+
+
+def retained_modes(freqs: np.ndarray, f_max: float) -> int:
+    """Number of modes with frequencies up to ``MODAL_FACTOR f_max`` (at least 3)."""
+    return max(MIN_AUTO_MODES, int(np.sum(freqs <= MODAL_FACTOR * f_max)))
+
+
+def vehicle_max_frequency(veh) -> float:
+    """Highest natural frequency of a vehicle with its wheels held [Hz] (0 for moving forces)."""
+    up = veh.upper_dofs
+    if veh.n_dofs == 0 or up.size == 0:
+        return 0.0
+    w2 = sla.eigh(veh.K[np.ix_(up, up)], veh.M[np.ix_(up, up)], eigvals_only=True)
+    return float(np.sqrt(max(w2.max(), 0.0)) / (2 * np.pi))

@@ -1,0 +1,360 @@
+"""Assemble a report from a run dir: ``report.md``, a self-contained ``report.html`` (figures
+embedded as base64 PNG) and ``figures/*.png|svg``.
+
+A report is a list of blocks (headings, paragraphs, tables, figures) rendered twice, so the
+Markdown and the HTML always say the same thing.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .. import __version__
+from ..results import VARIABLES
+from . import figures as fg
+from .checks import HEADER as CHECK_HEADER
+from .checks import engineering_checks
+
+FIGURES = "figures"
+MAX_HISTORY_SAMPLES = 8
+
+
+@dataclass
+class Report:
+    """Blocks of a report and the folder its figures go to."""
+
+    folder: Path
+    title: str
+    blocks: list = field(default_factory=list)
+
+    def h(self, text: str, level: int = 2) -> None:
+        self.blocks.append(("h", level, text))
+
+    def p(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def table(self, header: list[str], rows: list[list[str]]) -> None:
+        self.blocks.append(("table", header, rows))
+
+    def figure(self, fig, name: str, caption: str) -> None:
+        png = fg.save(fig, self.folder / FIGURES, name)
+        self.blocks.append(("fig", png, caption))
+
+    # ------------------------------------------------------------------ rendering
+    def markdown(self) -> str:
+        out = [f"# {self.title}", ""]
+        for b in self.blocks:
+            if b[0] == "h":
+                out += [f"{'#' * b[1]} {b[2]}", ""]
+            elif b[0] == "p":
+                out += [b[1], ""]
+            elif b[0] == "table":
+                out += ["| " + " | ".join(b[1]) + " |", "|" + "---|" * len(b[1])]
+                out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in b[2]] + [""]
+            else:
+                rel = b[1].relative_to(self.folder).as_posix()
+                out += [f"![{b[2]}]({rel})", "", f"*{b[2]}* ([SVG]({rel[:-4]}.svg))", ""]
+        return "\n".join(out)
+
+    def html(self) -> str:
+        body = [f"<h1>{html.escape(self.title)}</h1>"]
+        for b in self.blocks:
+            if b[0] == "h":
+                body.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
+            elif b[0] == "p":
+                body.append(f"<p>{_inline(b[1])}</p>")
+            elif b[0] == "table":
+                head = "".join(f"<th>{html.escape(c)}</th>" for c in b[1])
+                rows = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in b[2])
+                body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+            else:
+                data = base64.b64encode(b[1].read_bytes()).decode()
+                body.append(f'<figure><img alt="{html.escape(b[2])}" src="data:image/png;base64,{data}">'
+                            f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
+        css = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:2rem auto;padding:0 1rem;"
+               "color:#222;line-height:1.45}table{border-collapse:collapse;margin:0.5rem 0 1rem;font-size:0.9rem}"
+               "td,th{border:1px solid #ccc;padding:0.2rem 0.5rem;text-align:left}th{background:#f3f3f3}"
+               "img{max-width:100%}figure{margin:1rem 0}figcaption{font-size:0.85rem;color:#555}"
+               "code{background:#f3f3f3;padding:0 0.2rem}")
+        return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(self.title)}"
+                f"</title><style>{css}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+
+    def write(self) -> Path:
+        (self.folder / "report.md").write_text(self.markdown())
+        out = self.folder / "report.html"
+        out.write_text(self.html())
+        return out
+
+
+def _inline(text: str) -> str:
+    """Escape, then render `code` spans (the only inline markup used)."""
+    parts = html.escape(text).split("`")
+    return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
+
+
+# ---------------------------------------------------------------------------- helpers
+def _units(ds: xr.Dataset, name: str) -> str:
+    return ds[name].attrs.get("units", "1")
+
+
+def _show(value: float, units: str) -> str:
+    s, u = fg.display(units)
+    return f"{value * s:.4g} {u}".strip()
+
+
+def _run_description(cfg: dict) -> str:
+    br, veh, tr, so = cfg.get("bridge", {}), cfg.get("vehicle", {}), cfg.get("track", {}), cfg.get("solver", {})
+    track = "smooth track" if tr.get("type") == "smooth" else \
+        f"FRA class {tr.get('irregularity_class')} irregularities (seed {tr.get('seed')})"
+    return (f"Base run: vehicle `{veh.get('type')}` at {cfg.get('speed_kmh')} km/h on bridge "
+            f"`{br.get('name', '?')}` (spans {br.get('spans')} m, damping ratio {br.get('damping_ratio')}), "
+            f"{track}, solver `{so.get('name')}` (Newmark β = {so.get('beta')}, γ = {so.get('gamma')}, "
+            f"dt {so.get('dt')}).")
+
+
+def _spans(cfg: dict) -> list[float]:
+    return [float(s) for s in cfg.get("bridge", {}).get("spans", [25.0])]
+
+
+def resonance_speeds(cfg: dict, v_range: tuple[float, float]) -> list[tuple[str, float]]:
+    """Resonance speeds v_i = f1 D / i [km/h] inside ``v_range`` for the vehicle's repeated
+    load spacings D (bogie centres and wheelbase of a rail car; first-to-last axle otherwise)."""
+    from ..bridge import build_bridge
+    from ..vehicles import build_vehicle
+
+    try:
+        f1 = float(build_bridge(cfg).freqs[0])
+        spacings = build_vehicle(cfg).load_spacings
+    except Exception:  # noqa: BLE001 - a report never fails on an annotation
+        return []
+    out = []
+    for sym, d in spacings:
+        for i in range(1, 6):
+            vk = 3.6 * f1 * d / i
+            if v_range[0] <= vk <= v_range[1]:
+                out.append((f"f1·{sym}/{i}", vk))
+    return out
+
+
+def _checks_section(rep: Report, values: dict[str, np.ndarray], spans: list[float], what: str) -> None:
+    rep.h("Engineering checks")
+    checks = engineering_checks(values, spans)
+    if not checks:
+        rep.p(f"None of the checked outputs (peak_midspan_acceleration, peak_body_acceleration, daf) is in "
+              f"the {what}.")
+        return
+    rep.p("Deck accelerations are the EN 1990 A2 values (modes up to max(30 Hz, 1.5 f1, f3)); car-body "
+          "accelerations are compared with the comfort levels; the DAF with the EN 1991-2 dynamic factor "
+          "Φ₂ of the span, an indicator of whether the static design factor covers the computed amplification. "
+          f"The share counts the {what} above each limit.")
+    rep.table(CHECK_HEADER, [c.row() for c in checks])
+
+
+# ---------------------------------------------------------------------------- studies
+def study_report(run_dir: Path, out: Path | None = None) -> Report:
+    """The report of a ``vbi-study`` run dir (written to ``out``, default the run dir)."""
+    from ..study import open_study
+
+    ds = open_study(run_dir).load()
+    ident = json.loads(ds.attrs["study_config"])
+    base = json.loads(ds.attrs["config"])
+    factors = [f["name"] for f in ident["factors"]]
+    outputs = list(ident["outputs"])
+    rep = Report(out or run_dir, f"Study {ds.attrs['study']}")
+    done = ds.status.values == 1
+    rep.p(ds.attrs.get("description") or "")
+    rep.p(f"{ds.attrs['design']} design, {ds.sizes['sample']} samples ({int(done.sum())} done, "
+          f"{int((ds.status.values == -1).sum())} failed), seed {ds.attrs['seed']}. {_run_description(base)}")
+    rep.p(f"vbi {ds.attrs.get('vbi_version')} (git {str(ds.attrs.get('git_commit'))[:10]}), store fingerprint "
+          f"`{ds.attrs['fingerprint']}`; report by vbi {__version__}. Signs: {ds.attrs.get('sign_convention')}.")
+    rep.h("Factors")
+    rows = []
+    for f in ident["factors"]:
+        rng = (", ".join(map(str, f["levels"])) if f["levels"] else
+               f"{f['low']:g} … {f['high']:g}" + (" × base value" if f["relative"] else ""))
+        rows.append([f"`{f['name']}`", f"`{f['key']}`", rng, fg.display(f["units"])[1] or "-",
+                     ds[f["name"]].attrs.get("long_name", "")])
+    rep.table(["factor", "config key", "range / levels", "units", "description"], rows)
+    rep.h("Outputs")
+    rows = []
+    for o in outputs:
+        y = ds[o].values[done]
+        u = _units(ds, o)
+        stats = ([_show(float(np.nanmin(y)), u), _show(float(np.nanmedian(y)), u), _show(float(np.nanmax(y)), u)]
+                 if y.size and np.any(np.isfinite(y)) else ["-"] * 3)
+        rows.append([f"`{o}`", fg.display(u)[1] or "-", ds[o].attrs.get("long_name", ""), *stats])
+    rep.table(["output", "units", "description", "min", "median", "max"], rows)
+    _checks_section(rep, {o: ds[o].values[done] for o in outputs}, _spans(base), "samples")
+    if ds.attrs.get("notes"):
+        rep.h("Notes and comparison with the thesis")
+        for para in str(ds.attrs["notes"]).strip().split("\n\n"):
+            rep.p(" ".join(para.split()))
+    sens_path = run_dir / "sensitivity.nc"
+    if sens_path.exists():
+        _sensitivity_section(rep, xr.load_dataset(sens_path))
+    if ds.attrs["design"] == "grid":
+        _grid_section(rep, ds, factors, outputs, base)
+    else:
+        rep.h("Outputs against factors")
+        n_done = int(done.sum())
+        which = "all samples" if n_done <= fg.MAX_SCATTER else \
+            f"{fg.MAX_SCATTER} of the {n_done} samples (a fixed random subset)"
+        for o in outputs:
+            rep.figure(fg.scatter(ds.isel(sample=np.flatnonzero(done)), o, factors), f"scatter_{o}",
+                       f"{o} against every factor, {which}")
+    if ident.get("histories"):
+        _history_section(rep, ds, factors, outputs, ident["histories"], report_dofs(base))
+    return rep
+
+
+def _sensitivity_section(rep: Report, sens: xr.Dataset) -> None:
+    rep.h("Sensitivity")
+    if "S1" in sens:
+        rep.p(f"Sobol indices with {sens.attrs.get('conf_level', 0.95):.0%} bootstrap confidence half-widths "
+              "(SALib). S1 is the share of the output variance explained by a factor alone, ST includes all its "
+              "interactions; ST − S1 is the interaction part. Indices of discrete factors refer to the level "
+              "index sampled on [0, n).")
+        rep.figure(fg.sobol_bars(sens), "sobol_indices", "First-order (S1) and total (ST) Sobol indices")
+        for o in sens.output.values:
+            s = sens.sel(output=o)
+            rows = [[f"`{p}`", f"{float(s.S1.sel(parameter=p)):.3f} ± {float(s.S1_conf.sel(parameter=p)):.3f}",
+                     f"{float(s.ST.sel(parameter=p)):.3f} ± {float(s.ST_conf.sel(parameter=p)):.3f}"]
+                    for p in sens.parameter.values]
+            rep.p(f"`{o}`:")
+            rep.table(["factor", "S1", "ST"], rows)
+        if "S1_convergence" in sens:
+            rep.figure(fg.convergence(sens), "sobol_convergence",
+                       "Index convergence over nested sample sizes: ST solid, S1 dashed")
+    if "mu_star" in sens:
+        rep.p("Morris screening: μ* ranks the factors' overall influence, σ their non-linearity and "
+              "interactions.")
+        rep.figure(fg.morris(sens), "morris", "Morris μ* against σ")
+    if sens.attrs.get("skipped_outputs"):
+        rep.p(f"Not analysed: {sens.attrs['skipped_outputs']}.")
+
+
+def _grid_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: list[str], base: dict) -> None:
+    rep.h("Responses against the swept factors")
+    for f in factors:
+        if ds[f].values.dtype.kind not in "fiU" or len(np.unique(ds[f].values)) < 2:
+            continue
+        others = [g for g in factors if g != f and len(np.unique(ds[g].values)) > 1]
+        res = []
+        if f == "speed_kmh":
+            v = ds[f].values.astype(float)
+            res = resonance_speeds(base, (float(v.min()), float(v.max())))
+        caption = f"Peak responses against {f}" + (" (dotted: resonance speeds v = f1·D/i)" if res else "")
+        rep.figure(fg.response_vs_factor(ds, f, outputs, others, res), f"response_vs_{f}", caption)
+    rows = [[str(i), *(fg._fmt(ds[f].values[i]) for f in factors),
+             *(_show(float(ds[o].values[i]), _units(ds, o)) for o in outputs)] for i in range(ds.sizes["sample"])]
+    rep.table(["sample", *factors, *outputs], rows)
+
+
+def report_dofs(cfg: dict) -> tuple[str, ...]:
+    """The vehicle DOFs whose histories a report shows (the vehicle model says which)."""
+    from ..vehicles import build_vehicle
+
+    try:
+        return build_vehicle(cfg).report_dofs
+    except Exception:  # noqa: BLE001 - a report never fails on a panel choice
+        return ()
+
+
+def _history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: list[str],
+                     names: list[str], dofs: tuple[str, ...]) -> None:
+    n = ds.sizes["sample"]
+    if n <= MAX_HISTORY_SAMPLES:
+        picks = list(range(n))
+        how = "every sample"
+    else:
+        y = ds[outputs[0]].values
+        order = np.argsort(np.where(np.isfinite(y), y, -np.inf))
+        picks = sorted({int(order[0]), int(order[len(order) // 2]), int(order[-1])})
+        how = f"the samples with the smallest, median and largest {outputs[0]}"
+    varying = [f for f in factors if len(np.unique(ds[f].values)) > 1]
+    labels = {i: ", ".join(f"{f} = {fg._fmt(ds[f].values[i])}" for f in varying) or f"sample {i}" for i in picks}
+    t = ds.time.values
+    panels = []
+    for name in names:
+        var = ds[name]
+        units = var.attrs.get("units", "1")
+        # vehicle displacements are shown from the static position the run starts in
+        rel = name in ("body_displacement", "vehicle_displacement")
+        title = (lambda n: f"{n}, from static") if rel else (lambda n: n)
+        shift = (lambda y: y - y[..., :1]) if rel else (lambda y: y)
+        if var.dims == ("sample", "time"):
+            panels.append((title(name), units, t, [(labels[i], shift(var.values[i])) for i in picks]))
+        elif "wheel" in var.dims:
+            panels.append((f"{name} (leading wheel)", units, t, [(labels[i], var.values[i, :, 0]) for i in picks]))
+        elif "dof" in var.dims:
+            dof_units = ds.dof_units.values if "dof_units" in ds.coords else ["m"] * ds.sizes["dof"]
+            for j, dof in enumerate(ds.dof.values):
+                if str(dof) in dofs:
+                    u = units.split(" or ")[-1 if dof_units[j] == "rad" else 0]
+                    short = name.replace("vehicle_", "")
+                    panels.append((title(f"{dof} {short}"), u, t,
+                                   [(labels[i], shift(var.values[i, :, j])) for i in picks]))
+    if panels:
+        rep.h("Time histories")
+        rep.p(f"Histories of {how}, on the study's common time grid (NaN after a run ends).")
+        for k in range(0, len(panels), 6):
+            rep.figure(fg.histories(panels[k:k + 6]), f"histories_{k // 6 + 1}", "Time histories: " +
+                       ", ".join(p[0] for p in panels[k:k + 6]))
+
+
+# ---------------------------------------------------------------------------- single runs
+def run_report(run_dir: Path, out: Path | None = None) -> Report:
+    """The report of a ``vbi-run`` result (``result.nc``; written to ``out``, default the run dir)."""
+    ds = xr.load_dataset(run_dir / "result.nc", engine="h5netcdf")
+    cfg = json.loads(ds.attrs["config"])
+    rep = Report(out or run_dir, f"Run: {ds.attrs['vehicle']} at {float(ds.speed) * 3.6:g} km/h")
+    rep.p(_run_description(cfg))
+    rep.p(f"Time step {ds.attrs['time_step']:.3g} s, {ds.sizes['time']} steps, bridge "
+          f"{ds.attrs['bridge_reduction']} ({ds.attrs['bridge_n_dofs']} DOFs, {ds.attrs['bridge_n_elements']} "
+          f"elements), EN cut-off {float(ds.en_cutoff_frequency):.3g} Hz; vbi {ds.attrs.get('vbi_version')}. "
+          f"Signs: {ds.attrs.get('sign_convention')}.")
+    rep.h("Results")
+    scalars = [n for n in VARIABLES if n in ds and ds[n].ndim == 0]
+    rep.table(["quantity", "value", "description"],
+              [[f"`{n}`", _show(float(ds[n]), _units(ds, n)), ds[n].attrs.get("long_name", "")] for n in scalars])
+    _checks_section(rep, {n: np.atleast_1d(ds[n].values) for n in scalars}, _spans(cfg), "run")
+    t = ds.time.values
+    panels = [("midspan_displacement", "m", t, [("dynamic", ds.midspan_displacement.values),
+                                                 ("static", ds.static_midspan_displacement.values)]),
+              ("midspan_acceleration_en", "m s-2", t, [("EN cut-off", ds.midspan_acceleration_en.values)])]
+    if np.any(np.isfinite(ds.body_displacement.values)):
+        body = ds.body_displacement.values
+        panels += [("body_displacement, from static", "m", t, [("car body", body - body[0])]),
+                   ("body_acceleration", "m s-2", t, [("car body", ds.body_acceleration.values)])]
+    dofs = list(ds.dof.values) if "dof" in ds.dims else []
+    if "body_pitch" in dofs:
+        panels.append(("body_pitch", "rad", t, [("car body", ds.vehicle_displacement.sel(dof="body_pitch").values)]))
+    if ds.sizes.get("wheel", 0):
+        panels.append(("contact_force", "N", t, [(f"wheel {w}", ds.contact_force.values[:, w])
+                                                  for w in range(ds.sizes["wheel"])]))
+    rep.h("Time histories")
+    rep.figure(fg.histories(panels), "histories", "Bridge output point and car body: displacements, "
+               "accelerations, pitch and contact forces")
+    return rep
+
+
+def build_report(run_dir: str | Path, out: str | Path | None = None) -> Path:
+    """Write the report of a study or run dir (into ``out``, default the run dir); return the
+    path of ``report.html``."""
+    run_dir = Path(run_dir)
+    out = Path(out) if out is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    if (run_dir / "study.zarr").exists():
+        rep = study_report(run_dir, out)
+    elif (run_dir / "result.nc").exists():
+        rep = run_report(run_dir, out)
+    else:
+        raise FileNotFoundError(f"{run_dir}: neither study.zarr nor result.nc is there")
+    return rep.write()

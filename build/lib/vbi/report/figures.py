@@ -1,0 +1,202 @@
+"""Report figures, one function per kind, drawn on ``matplotlib.figure.Figure`` objects (no
+pyplot state, Agg canvas): a consistent style, labelled axes with units, sizes readable at
+report width (about 16 cm)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib import rc_context
+from matplotlib.figure import Figure
+
+STYLE = {
+    "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8,
+    "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True, "grid.alpha": 0.3,
+    "axes.spines.top": False, "axes.spines.right": False, "lines.linewidth": 1.2,
+    "savefig.dpi": 90, "svg.fonttype": "none", "figure.constrained_layout.use": True,
+}
+WIDTH = 7.0   # inches
+LINESTYLES = ("-", "--", "-.", ":")
+# display units: SI quantities shown at engineering scale
+DISPLAY = {"m": (1e3, "mm"), "N": (1e-3, "kN"), "m s-2": (1.0, "m/s²"), "km/h": (1.0, "km/h"),
+           "m s-1": (3.6, "km/h"), "1": (1.0, ""), "N m-1": (1e-3, "kN/m"), "N s m-1": (1e-3, "kN s/m"),
+           "kg": (1e-3, "t"), "rad": (1e3, "mrad"), "rad s-2": (1.0, "rad/s²")}
+
+
+def display(units: str) -> tuple[float, str]:
+    """Scale and label of a unit for plots."""
+    return DISPLAY.get(units, (1.0, units))
+
+
+def label(name: str, units: str, wrap: bool = False) -> str:
+    _, u = display(units)
+    sep = "\n" if wrap else " "
+    return f"{name.replace('_', ' ')}{sep}[{u}]" if u else name.replace("_", " ")
+
+
+def new_figure(n_panels: int, ncols: int = 2, height: float = 2.3) -> tuple[Figure, list]:
+    nrows = math.ceil(n_panels / ncols)
+    fig = Figure(figsize=(WIDTH, height * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    for ax in axes[n_panels:]:
+        ax.set_visible(False)
+    return fig, list(axes[:n_panels])
+
+
+def save(fig: Figure, folder: Path, name: str) -> Path:
+    """Write ``name.png`` and ``name.svg``; return the PNG path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with rc_context(STYLE):
+        fig.savefig(folder / f"{name}.png")
+        fig.savefig(folder / f"{name}.svg")
+    return folder / f"{name}.png"
+
+
+def styled(fn):
+    """Draw under the report style."""
+    def wrapper(*args, **kwargs):
+        with rc_context(STYLE):
+            return fn(*args, **kwargs)
+    wrapper.__name__, wrapper.__doc__ = fn.__name__, fn.__doc__
+    return wrapper
+
+
+@styled
+def sobol_bars(sens: xr.Dataset) -> Figure:
+    """First-order and total Sobol indices with confidence intervals, one panel per output."""
+    outs = list(sens.output.values)
+    params = [str(p) for p in sens.parameter.values]
+    fig, axes = new_figure(len(outs), ncols=2, height=2.6)
+    x = np.arange(len(params))
+    for ax, o in zip(axes, outs):
+        s = sens.sel(output=o)
+        ax.bar(x - 0.2, s.S1, 0.4, yerr=s.S1_conf, capsize=2, label="S1 (first order)", color="#4c72b0")
+        ax.bar(x + 0.2, s.ST, 0.4, yerr=s.ST_conf, capsize=2, label="ST (total)", color="#dd8452")
+        ax.set_xticks(x, [p.replace("_", " ") for p in params], rotation=40, ha="right")
+        ax.set_ylim(min(-0.05, float(np.nanmin(s.S1 - s.S1_conf))), max(1.05, float(np.nanmax(s.ST + s.ST_conf))))
+        ax.set_title(str(o).replace("_", " "))
+        ax.set_ylabel("Sobol index [-]")
+    axes[0].legend(loc="upper right")
+    return fig
+
+
+@styled
+def convergence(sens: xr.Dataset) -> Figure:
+    """Total (solid) and first-order (dashed) indices against the number of runs."""
+    outs = list(sens.output.values)
+    fig, axes = new_figure(len(outs), ncols=2, height=2.4)
+    runs = sens.n_runs.values
+    colors = [f"C{i}" for i in range(sens.sizes["parameter"])]
+    for ax, o in zip(axes, outs):
+        s = sens.sel(output=o)
+        for c, p in zip(colors, sens.parameter.values):
+            ax.plot(runs, s.ST_convergence.sel(parameter=p), "-o", ms=3, color=c, label=str(p).replace("_", " "))
+            ax.plot(runs, s.S1_convergence.sel(parameter=p), "--", color=c)
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("model runs")
+        ax.set_ylabel("index [-]")
+        ax.set_title(str(o).replace("_", " "))
+    _legend_below(fig, axes[0])
+    return fig
+
+
+@styled
+def morris(sens: xr.Dataset) -> Figure:
+    """Morris screening: mu* against sigma per output, factors labelled."""
+    outs = list(sens.output.values)
+    fig, axes = new_figure(len(outs), ncols=2, height=2.6)
+    for ax, o in zip(axes, outs):
+        s = sens.sel(output=o)
+        ax.scatter(s.mu_star, s.sigma, s=14)
+        for p in sens.parameter.values:
+            ax.annotate(str(p).replace("_", " "), (float(s.mu_star.sel(parameter=p)), float(s.sigma.sel(parameter=p))),
+                        fontsize=7, xytext=(3, 2), textcoords="offset points")
+        ax.set_xlabel("μ* (mean |elementary effect|)")
+        ax.set_ylabel("σ")
+        ax.set_title(str(o).replace("_", " "))
+    return fig
+
+
+MAX_SCATTER = 1500   # points drawn per panel: beyond this a scatter shows no more, only costs bytes
+
+
+@styled
+def scatter(ds: xr.Dataset, output: str, factors: list[str]) -> Figure:
+    """One output against each factor (at most MAX_SCATTER samples, a fixed random subset)."""
+    if ds.sizes["sample"] > MAX_SCATTER:
+        keep = np.sort(np.random.default_rng(0).choice(ds.sizes["sample"], MAX_SCATTER, replace=False))
+        ds = ds.isel(sample=keep)
+    fig, axes = new_figure(len(factors), ncols=4, height=1.9)
+    ys, yu = display(ds[output].attrs.get("units", "1"))
+    y = ds[output].values * ys
+    for ax, f in zip(axes, factors):
+        xs, _ = display(ds[f].attrs.get("units", "1"))
+        xv = ds[f].values
+        xv = xv * xs if xv.dtype.kind in "fi" else xv
+        # opaque dots: a few colours compress far better than alpha-blended ones
+        ax.scatter(xv, y, s=1.5, linewidths=0, rasterized=True, color="#4c72b0")
+        ax.set_xlabel(label(f, ds[f].attrs.get("units", "1"), wrap=True))
+    for ax in axes[::4]:
+        ax.set_ylabel(label(output, ds[output].attrs.get("units", "1")))
+    fig.suptitle(output.replace("_", " "), fontsize=9)
+    return fig
+
+
+@styled
+def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: list[str],
+                       resonances: list[tuple[str, float]] | None = None) -> Figure:
+    """Grid designs: each output against one factor, one line per combination of the others."""
+    fig, axes = new_figure(len(outputs), ncols=2, height=2.4)
+    xs, _ = display(ds[factor].attrs.get("units", "1"))
+    keys = [tuple(ds[o].values[i] for o in others) for i in range(ds.sizes["sample"])]
+    groups = sorted(set(keys), key=str)
+    for ax, out in zip(axes, outputs):
+        ys, _ = display(ds[out].attrs.get("units", "1"))
+        for g in groups:
+            idx = [i for i, k in enumerate(keys) if k == g]
+            xv = ds[factor].values[idx]
+            order = np.argsort(xv) if xv.dtype.kind in "fi" else np.arange(len(idx))
+            xplot = xv[order] * xs if xv.dtype.kind in "fi" else xv[order]
+            name = ", ".join(f"{o} = {_fmt(v)}" for o, v in zip(others, g)) or None
+            ax.plot(xplot, ds[out].values[idx][order] * ys, marker="o", ms=3, ls=LINESTYLES[groups.index(g) % 4],
+                    label=name)
+        for text, v in resonances or []:
+            ax.axvline(v, color="0.4", ls=":", lw=1)
+            ax.annotate(text, (v, 1), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
+                        va="top", ha="right", color="0.3")
+        ax.set_xlabel(label(factor, ds[factor].attrs.get("units", "1")))
+        ax.set_ylabel(label(out, ds[out].attrs.get("units", "1")))
+    if len(groups) > 1:
+        _legend_below(fig, axes[0])
+    return fig
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (float, np.floating)):
+        return f"{v:.4g}"
+    return str(v)
+
+
+@styled
+def histories(panels: list[tuple[str, str, np.ndarray, list[tuple[str, np.ndarray]]]]) -> Figure:
+    """Time histories: ``panels`` of (title, units, time, [(label, values), ...])."""
+    fig, axes = new_figure(len(panels), ncols=2, height=2.2)
+    for ax, (title, units, t, lines) in zip(axes, panels):
+        s, _ = display(units)
+        for k, (name, y) in enumerate(lines):
+            # dashes and thinning lines keep coinciding curves (e.g. coupled and lagrange) visible
+            ax.plot(t, np.asarray(y) * s, label=name, ls=LINESTYLES[k % 4], lw=1.6 - 0.25 * (k % 4))
+        ax.set_xlabel("time [s]")
+        ax.set_title(title.replace("_", " "))
+        ax.set_ylabel(f"[{display(units)[1] or '-'}]")
+    if len(panels[0][3]) > 1:
+        _legend_below(fig, axes[0])
+    return fig
+
+
+def _legend_below(fig: Figure, ax) -> None:
+    """One legend for all panels, under them (a legend inside a panel hides data)."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=7)

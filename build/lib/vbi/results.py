@@ -1,0 +1,178 @@
+"""Solver histories -> one ``xarray.Dataset`` with names, units, peaks, DAF and the EN cut-off.
+
+This is the result contract shared by ``vbi.simulate``, ``vbi-run``'s ``result.nc`` and the
+studies.  Every variable carries ``units`` and ``long_name``.  Signs: vertical displacements
+and accelerations positive downward, contact forces positive in compression; peaks are
+magnitudes (maximum absolute value over the run).
+"""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .solvers import Histories
+from .system import System
+
+SIGN_CONVENTION = ("vertical displacements, velocities and accelerations positive downward; "
+                   "pitch positive nose-down; contact force positive in compression; "
+                   "irregularity positive downward (a dip); peaks are magnitudes")
+
+
+def dimensionless_groups(system: System) -> dict[str, float]:
+    """Thesis Table 3-1 groups, referred to the bridge's first mode (generalised mass with the
+    mode scaled to a unit maximum), its circular frequency and the total bridge length; their
+    definitions are the long names in :data:`VARIABLES`."""
+    br, veh = system.bridge, system.vehicle
+    phi1 = br.phi[0::2, 0]
+    gm = 1.0 / np.max(np.abs(phi1)) ** 2           # phi is mass-normalised
+    w1 = 2 * np.pi * br.freqs[0]
+    m_v = veh.total_mass
+    kp, cp = veh.primary_stiffness, veh.primary_damping
+    wp = np.sqrt(kp / m_v) if kp > 0 else 0.0
+    return {
+        "mass_ratio": m_v / gm,
+        "stiffness_ratio": kp / (gm * w1**2),
+        "impedance_ratio": cp / (gm * w1),
+        "frequency_ratio": wp / w1,
+        "primary_damping_ratio": cp / (2 * m_v * wp) if wp > 0 else 0.0,
+        "wheel_mass_ratio": float(np.sum(veh.wheel_mass)) / gm,
+        "speed_parameter": system.speed / (w1 * br.length),
+        "alpha": system.speed / (2 * br.freqs[0] * br.length),
+    }
+
+
+# name -> (dims, units, long_name): the study stores and reports read names and units from here
+VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
+    "midspan_displacement": (("time",), "m", "bridge displacement at the output point"),
+    "midspan_acceleration": (("time",), "m s-2", "bridge acceleration at the output point, unfiltered"),
+    "midspan_acceleration_en": (("time",), "m s-2",
+                                "bridge acceleration at the output point, modes <= EN 1990 A2 cut-off"),
+    "static_midspan_displacement": (("time",), "m",
+                                    "static displacement at the output point under the static wheel loads"),
+    "body_displacement": (("time",), "m", "car-body (sprung mass) centre displacement"),
+    "body_acceleration": (("time",), "m s-2", "car-body (sprung mass) centre acceleration"),
+    "contact_force": (("time", "wheel"), "N", "wheel-bridge contact force (compression positive)"),
+    "contact_gap": (("time", "wheel"), "m", "wheel displacement minus bridge displacement minus "
+                    "irregularity under the wheel (0 = rigid contact held)"),
+    "wheel_position": (("time", "wheel"), "m", "wheel position along the bridge"),
+    "irregularity": (("time", "wheel"), "m", "irregularity under the wheel"),
+    "vehicle_displacement": (("time", "dof"), "m or rad", "vehicle DOF displacement (see dof_units)"),
+    "vehicle_acceleration": (("time", "dof"), "m s-2 or rad s-2", "vehicle DOF acceleration (see dof_units)"),
+    "peak_midspan_displacement": ((), "m", "peak bridge displacement at the output point"),
+    "peak_midspan_acceleration": ((), "m s-2",
+                                  "peak bridge acceleration at the output point (EN 1990 A2 cut-off)"),
+    "peak_midspan_acceleration_unfiltered": ((), "m s-2",
+                                             "peak bridge acceleration at the output point, unfiltered"),
+    "peak_body_acceleration": ((), "m s-2", "peak car-body (sprung mass) acceleration"),
+    "peak_static_midspan_displacement": ((), "m", "peak static displacement at the output point"),
+    "daf": ((), "1", "dynamic amplification factor: peak dynamic / peak static displacement at the output point"),
+    "max_contact_gap": ((), "m", "largest |contact gap| over the run"),
+    "peak_contact_force": ((), "N", "largest wheel-bridge contact force over all wheels"),
+    "min_contact_force": ((), "N", "smallest wheel-bridge contact force over all wheels (< 0: the rigid "
+                          "contact carried tension, i.e. the wheel would lift off)"),
+    "bridge_frequency": (("mode",), "Hz", "bridge natural frequencies (FE)"),
+    "en_cutoff_frequency": ((), "Hz", "EN 1990 A2 cut-off max(30 Hz, 1.5 f1, f3)"),
+    "speed": ((), "m s-1", "vehicle speed"),
+    "mass_ratio": ((), "1", "M = m_v / gm_b: vehicle to bridge (mode 1) mass ratio"),
+    "stiffness_ratio": ((), "1", "K = k_p / (gm_b w_b^2): primary suspension stiffness ratio"),
+    "impedance_ratio": ((), "1", "C = c_p / (gm_b w_b): primary suspension impedance ratio"),
+    "frequency_ratio": ((), "1", "Omega = w_p / w_b, w_p = sqrt(k_p / m_v)"),
+    "primary_damping_ratio": ((), "1", "zeta_p = c_p / (2 m_v w_p): primary suspension damping ratio"),
+    "wheel_mass_ratio": ((), "1", "M_w = m_w / gm_b: wheel mass ratio"),
+    "speed_parameter": ((), "1", "S_v = v / (w_b L): speed parameter"),
+    "alpha": ((), "1", "alpha = v / (2 f1 L): speed parameter"),
+}
+SCALARS = tuple(n for n, (dims, _, _) in VARIABLES.items() if dims == ())
+HISTORIES = tuple(n for n, (dims, _, _) in VARIABLES.items() if dims[:1] == ("time",))
+_COMMENTS = {"midspan_acceleration_en": "projection of the acceleration field on the bridge modes with "
+                                        "f <= max(30 Hz, 1.5 f1, f3)"}
+
+
+def result_arrays(system: System, h: Histories) -> dict[str, np.ndarray]:
+    """Every variable of :data:`VARIABLES` as a plain array (what a study stores per sample)."""
+    br, veh, geo = system.bridge, system.vehicle, system.geo
+    n_t = system.t.size
+    u_mid = h.q @ br.w_out
+    a_mid = h.qdd @ br.w_out
+    a_mid_en = h.qdd @ br.w_out_en
+    u_static = br.static_deflection(geo.elem, geo.N, system.static_loads)
+    peak_static = float(np.max(np.abs(u_static)))
+    has_body = veh.body_dof is not None
+    body_u = h.u[:, veh.body_dof] if has_body else np.full(n_t, np.nan)
+    body_a = h.udd[:, veh.body_dof] if has_body else np.full(n_t, np.nan)
+    peak = lambda x: float(np.max(np.abs(x)))  # noqa: E731
+    out = {
+        "midspan_displacement": u_mid, "midspan_acceleration": a_mid, "midspan_acceleration_en": a_mid_en,
+        "static_midspan_displacement": u_static, "body_displacement": body_u, "body_acceleration": body_a,
+        "contact_force": h.lam, "contact_gap": h.gap, "wheel_position": geo.x, "irregularity": geo.r[:, :, 0],
+        "vehicle_displacement": h.u, "vehicle_acceleration": h.udd,
+        "peak_midspan_displacement": peak(u_mid),
+        "peak_midspan_acceleration": peak(a_mid_en),
+        "peak_midspan_acceleration_unfiltered": peak(a_mid),
+        "peak_body_acceleration": peak(body_a) if has_body else np.nan,
+        "peak_static_midspan_displacement": peak_static,
+        "daf": peak(u_mid) / peak_static if peak_static > 0 else np.nan,
+        "max_contact_gap": peak(h.gap) if h.gap.size else 0.0,
+        "peak_contact_force": float(np.max(h.lam)) if h.lam.size else np.nan,
+        "min_contact_force": float(np.min(h.lam)) if h.lam.size else np.nan,
+        "bridge_frequency": br.freqs[:6],
+        "en_cutoff_frequency": br.f_cut_en,
+        "speed": system.speed,
+    }
+    out.update({name: float(val) for name, val in dimensionless_groups(system).items()})
+    return {name: np.asarray(val) for name, val in out.items()}
+
+
+def resample(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """A history ``y`` (time first, any trailing dims) linearly interpolated onto ``grid``, NaN
+    outside the run's own time span (the common grids of studies and collected runs)."""
+    y2 = y.reshape(t.size, -1)
+    out = np.stack([np.interp(grid, t, y2[:, j], left=np.nan, right=np.nan) for j in range(y2.shape[1])],
+                   axis=-1)
+    return out.reshape(grid.size, *y.shape[1:])
+
+
+def variable(name: str, data, **attrs) -> xr.Variable:
+    """An ``xarray.Variable`` for a registered result name, with its dims, units and long_name."""
+    dims, units, long_name = VARIABLES[name]
+    return _var(dims, data, units, long_name, **attrs)
+
+
+def _var(dims, data, units: str, long_name: str, **attrs) -> xr.Variable:
+    return xr.Variable(dims, data, attrs={"units": units, "long_name": long_name, **attrs})
+
+
+def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Dataset:
+    """Build the result dataset of one run."""
+    br, veh = system.bridge, system.vehicle
+    arrays = result_arrays(system, h)
+    data = {}
+    for name, arr in arrays.items():
+        extra = {"comment": _COMMENTS[name]} if name in _COMMENTS else {}
+        data[name] = variable(name, arr, **extra)
+    coords = {
+        "time": _var("time", system.t, "s", "time"),
+        "wheel": _var("wheel", np.arange(veh.n_wheels), "1", "wheel (axle) index, 0 = leading"),
+        "axle_offset": _var("wheel", veh.axle_offsets, "m", "distance behind the leading axle"),
+        "dof": _var("dof", np.array(veh.dof_names, dtype=str), "1", "vehicle degree of freedom"),
+        "dof_units": _var("dof", np.array(veh.dof_units, dtype=str), "1", "unit of each vehicle DOF"),
+        "mode": _var("mode", np.arange(1, min(6, br.freqs.size) + 1), "1", "bridge mode number"),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update({
+        "title": "vbi vehicle-bridge interaction run",
+        "sign_convention": SIGN_CONVENTION,
+        "vehicle": veh.name,
+        "output_x": br.x_out,
+        "time_step": system.dt,
+        "newmark_beta": system.beta,
+        "newmark_gamma": system.gamma,
+        "bridge_n_elements": br.beam.n_elements,
+        "bridge_n_dofs": int(br.n_q),
+        "bridge_reduction": "modal" if br.modal else "full",
+        "bridge_rayleigh_a0": br.rayleigh[0],
+        "bridge_rayleigh_a1": br.rayleigh[1],
+        "time_last_axle_leaves": system.t_exit,
+        **(attrs or {}),
+    })
+    return ds

@@ -1,0 +1,72 @@
+"""Interaction solvers: one module per solver (``solver.name``), found by name (:data:`SOLVERS`).
+A solver module defines ``solve(system) -> Histories`` and may define ``KEYS`` (extra
+``solver.*`` keys) and ``check(system)`` (raise :class:`vbi.ConfigError` for a model it cannot
+solve, before any time step).
+
+- ``coupled``: wheels eliminated through the rigid-contact constraint; the time-varying coupled
+  system of upper-vehicle and bridge DOFs is solved monolithically at every step (the reference).
+- ``lagrange``: localized Lagrange multipliers; constant vehicle and bridge effective matrices,
+  factorised once, and a small interface system for the contact forces per step.
+- ``embs``: Extended Modified Bridge System; the bridge alone with added damping, stiffness and
+  load terms, then the vehicle driven by the bridge motion under its wheels.
+- ``moving_load``: the static wheel loads move over the bridge, no interaction.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..registry import Registry
+
+log = logging.getLogger("vbi")
+_COMPILED: set[str] = set()   # solvers that ran in this process: their kernels are compiled
+
+# every solver integrates with Newmark-beta: these keys are the base preset conf/solver/newmark
+SOLVERS = Registry("solver", "solver", __name__, ("solve",), type_key="name",
+                   common=("name", "beta", "gamma", "dt", "free_vibration_s"))
+
+
+@dataclass
+class Histories:
+    """Raw solver output on the time grid (all SI, positive downward)."""
+
+    q: np.ndarray      # (n_t, n_q) bridge generalised displacements
+    qdd: np.ndarray    # (n_t, n_q) bridge generalised accelerations
+    u: np.ndarray      # (n_t, n_v) vehicle DOFs
+    udd: np.ndarray    # (n_t, n_v) vehicle accelerations
+    lam: np.ndarray    # (n_t, n_w) contact forces, positive in compression [N]
+    gap: np.ndarray    # (n_t, n_w) wheel - (bridge + profile) displacement [m]
+
+
+def solve(system, method: str) -> Histories:
+    """Run the named solver on ``system``."""
+    # a moving force has no vehicle DOFs: every method reduces to the moving-load problem
+    name = "moving_load" if system.vehicle.n_dofs == 0 else method
+    solver = SOLVERS.get(name)
+    if name not in _COMPILED:
+        _first_run_notice(name, getattr(solver, "KERNELS", ()))
+    hint = "check the time step solver.dt and the model parameters"
+    try:
+        out = solver.solve(system)
+    except np.linalg.LinAlgError as exc:   # the compiled loops' solves refuse inf/nan
+        raise FloatingPointError(f"solver {method!r}: the state became non-finite during the run "
+                                 f"(a linear solve met inf/nan: {exc}); {hint}") from None
+    _COMPILED.add(name)
+    out.u += system.u_ref        # solvers work about the static state
+    if not (np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.u))):
+        k = int(np.argmax(~np.all(np.isfinite(np.hstack([out.q, out.u])), axis=1)))
+        raise FloatingPointError(
+            f"solver {method!r}: the state became non-finite at t = {system.t[k]:.6g} s "
+            f"({hint})"
+        )
+    return out
+
+
+def _first_run_notice(name: str, kernels) -> None:
+    from ..warmup import is_cached
+
+    if not all(map(is_cached, kernels)):
+        log.warning("compiling the %s solver's kernels for this machine (first run only, 5-20 s; "
+                    "`python -m vbi.warmup` compiles every solver at once)", name)

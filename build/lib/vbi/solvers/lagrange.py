@@ -1,0 +1,174 @@
+"""Localized Lagrange multipliers (thesis Section 3.2), with the constraint imposed on
+*displacements* at every step.
+
+Vehicle:  Kv_bar u_v = Fv_bar - S lam        (S selects the contact DOFs)
+Bridge:   Kb_bar q   = Fb_bar + W(t) lam
+Contact:  S^T u_v - W(t)^T q = r(t)
+
+``Kv_bar = a0 Mv + a1 Cv + Kv`` and ``Kb_bar`` are constant and inverted once.  Per step the
+uncoupled predictions are formed, the (n_w x n_w) interface system
+
+    (S^T Kv_bar^-1 S + W^T Kb_bar^-1 W) lam = S^T u_v~ - W^T q~ - r
+
+gives the contact forces, and both subsystems are corrected.  Imposing the constraint on
+displacements (not accelerations, as the thesis's Eq. 3.12-3.13 do) is what keeps the gap at
+round-off for the whole run instead of drifting.
+
+After each step the wheels' velocity and acceleration are projected onto the differentiated
+constraint (``u_w' = W^T q' + v W'^T q + v r'`` and likewise for ``u_w''``).  Without this the
+trapezoidal rule leaves an undamped (-1)^n parasitic mode in the constrained DOFs, and with
+several heavy wheelsets on a fine FE bridge the moving constraints pump it into an instability.
+The projection touches only the wheel DOFs and does not affect the displacement constraint.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..contact import fill_rows
+from ..newmark import advance_into, effective_matrix, effective_rhs_into
+from . import Histories
+
+
+@njit(cache=True, inline="always")
+def _matvec(A, x, out):
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _cholesky_solve(A, b, x):
+    """Solve the small SPD interface system in place (A is overwritten by its factor)."""
+    n = b.size
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        d = np.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * x[k]
+        x[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * x[k]
+        x[i] = s / A[i, i]
+
+
+@njit(cache=True)
+def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
+          u0, v0, acc0, qdd0, lam0):
+    n_t, n_w = elem.shape
+    n_v = Mv.shape[0]
+    n_q = Mb.shape[0]
+    U = np.empty((n_t, n_v))
+    Ud = np.empty((n_t, n_v))
+    Udd = np.empty((n_t, n_v))
+    Q = np.zeros((n_t, n_q))
+    Qd = np.zeros((n_t, n_q))
+    Qdd = np.zeros((n_t, n_q))
+    LAM = np.empty((n_t, n_w))
+    GAP = np.zeros((n_t, n_w))
+    U[0], Ud[0], Udd[0], Qdd[0], LAM[0] = u0, v0, acc0, qdd0, lam0
+    W = np.zeros((n_q, n_w))
+    W1 = np.zeros((n_q, n_w))
+    W2 = np.zeros((n_q, n_w))
+    Y = np.zeros((n_q, n_w))
+    A = np.zeros((n_w, n_w))
+    rhs = np.zeros(n_w)
+    lam = np.zeros(n_w)
+    hv, cv, Fv, uvt = np.zeros(n_v), np.zeros(n_v), np.zeros(n_v), np.zeros(n_v)
+    hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
+    for k in range(n_t - 1):
+        # uncoupled predictions with the constant inverted effective matrices
+        effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
+        for i in range(n_v):
+            Fv[i] += fv[i]
+        _matvec(Kvinv, Fv, uvt)
+        effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+        _matvec(Kbinv, Fb, qt)
+        fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
+        for i in range(n_q):
+            for m in range(n_w):
+                s = 0.0
+                for j in range(n_q):
+                    s += Kbinv[i, j] * W[j, m]
+                Y[i, m] = s
+        # interface system for the contact forces
+        for m in range(n_w):
+            s = uvt[wdofs[m]] - r[k + 1, m, 0]
+            for j in range(n_q):
+                s -= W[j, m] * qt[j]
+            rhs[m] = s
+            for l in range(n_w):
+                s = Av[m, l]
+                for j in range(n_q):
+                    s += W[j, m] * Y[j, l]
+                A[m, l] = s
+        _cholesky_solve(A, rhs, lam)
+        u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
+        q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
+        for i in range(n_v):
+            s = uvt[i]
+            for m in range(n_w):
+                s -= KvinvS[i, m] * lam[m]
+            u1[i] = s
+        advance_into(a, u1, U[k], Ud[k], Udd[k], ud1, udd1)
+        for i in range(n_q):
+            s = qt[i]
+            for m in range(n_w):
+                s += Y[i, m] * lam[m]
+            q1[i] = s
+        advance_into(a, q1, Q[k], Qd[k], Qdd[k], qd1, qdd1)
+        for m in range(n_w):
+            # project the wheel velocity and acceleration onto the constraint (module docstring)
+            w0 = 0.0
+            wv = 0.0
+            wa = 0.0
+            for j in range(n_q):
+                w0 += W[j, m] * q1[j]
+                wv += W[j, m] * qd1[j] + v * W1[j, m] * q1[j]
+                wa += W[j, m] * qdd1[j] + 2 * v * W1[j, m] * qd1[j] + v * v * W2[j, m] * q1[j]
+            d = wdofs[m]
+            ud1[d] = wv + v * r[k + 1, m, 1]
+            udd1[d] = wa + v * v * r[k + 1, m, 2]
+            GAP[k + 1, m] = u1[d] - w0 - r[k + 1, m, 0]
+        # contact force from the wheel equations with the projected kinematics: the multiplier
+        # itself carries the index-3 step-to-step noise of the trapezoidal rule
+        for m in range(n_w):
+            d = wdofs[m]
+            s = fv[d]
+            for j in range(n_v):
+                s -= Mv[d, j] * udd1[j] + Cv[d, j] * ud1[j] + Kv[d, j] * u1[j]
+            LAM[k + 1, m] = s
+    return Q, Qdd, U, Udd, LAM, GAP
+
+
+def solve(system) -> Histories:
+    """Solve the interaction with localized Lagrange multipliers."""
+    a = system.newmark
+    veh, br, geo = system.vehicle, system.bridge, system.geo
+    Mv, Cv, Kv = veh.M, veh.C, veh.K
+    w = veh.contact_dofs
+    Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
+    KvinvS = np.ascontiguousarray(Kvinv[:, w])
+    Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
+    Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
+    lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
+    W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
+    qdd0 = np.linalg.solve(br.M, W0 @ lam0)
+    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
+                                     br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0,
+                                     qdd0, lam0)
+    return Histories(Q, Qdd, U, Udd, LAM, GAP)

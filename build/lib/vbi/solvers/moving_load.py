@@ -1,0 +1,57 @@
+"""Moving-load solution (no interaction, the zero-order limit of thesis Eq. 3.64).
+
+The static wheel loads move over the bridge; the vehicle (if it has DOFs) is then driven by the
+bridge motion under its wheels, as in the EMBS method.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..contact import wheel_kinematics
+from ..newmark import integrate_linear
+from . import Histories
+
+
+def load_history(system, loads: np.ndarray) -> np.ndarray:
+    """Generalised bridge load ``sum_i W(x_i(t)) P_i`` on the time grid, (n_t, n_q)."""
+    geo, B = system.geo, system.bridge.B
+    Wv = np.einsum("twl,twlq->twq", geo.N[:, :, 0, :], B[np.maximum(geo.elem, 0)])
+    return np.einsum("twq,w->tq", Wv, loads)
+
+
+def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
+    """Vehicle response with its wheels following the given bridge motion plus the profile.
+
+    Returns ``U, Udd, LAM, GAP`` (the gap is zero by construction).
+    """
+    veh, geo = system.vehicle, system.geo
+    uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.r, system.speed, Q, Qd, Qdd)
+    n_u, n_t = system.n_up, system.t.size
+    M, C, K, f = veh.M, veh.C, veh.K, system.load
+    u = slice(0, n_u)
+    w = slice(n_u, veh.n_dofs)
+    if n_u:
+        F = f[u] - aw @ M[u, w].T - vw @ C[u, w].T - uw @ K[u, w].T
+        Uu, Vu, Au = integrate_linear(M[u, u], C[u, u], K[u, u], F, system.u0[u], system.v0[u], system.dt,
+                                      system.beta, system.gamma)
+    else:
+        Uu = Vu = Au = np.zeros((n_t, 0))
+    U = np.hstack([Uu, uw])
+    Ud = np.hstack([Vu, vw])
+    Udd = np.hstack([Au, aw])
+    LAM = f[w] - (Udd @ M[w].T + Ud @ C[w].T + U @ K[w].T)
+    return U, Udd, LAM, np.zeros_like(uw)
+
+
+def solve(system) -> Histories:
+    """Bridge under moving static wheel loads; vehicle driven by the bridge motion."""
+    br = system.bridge
+    F = load_history(system, system.static_loads)
+    Q, Qd, Qdd = integrate_linear(br.M, br.C, br.K, F, np.zeros(br.n_q), np.zeros(br.n_q), system.dt,
+                                  system.beta, system.gamma)
+    if system.vehicle.n_dofs == 0:
+        n_t = system.t.size
+        lam = np.broadcast_to(system.static_loads, (n_t, system.vehicle.n_wheels)).copy()
+        return Histories(Q, Qdd, np.zeros((n_t, 0)), np.zeros((n_t, 0)), lam, np.zeros_like(lam))
+    U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
+    return Histories(Q, Qdd, U, Udd, LAM, GAP)

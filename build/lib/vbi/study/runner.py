@@ -1,0 +1,348 @@
+"""Run a study on Dask: batches of samples per task, region writes, resume, progress.
+
+Data path: ``spec -> design matrix -> store template -> batches on Dask workers (simulate, write
+their region) -> sensitivity.nc``.  A batch is one zarr chunk along ``sample``; a rerun of the same
+study on the same run dir submits only the batches that still have pending or failed samples,
+and within them recomputes only those samples.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import xarray as xr
+
+from ..results import resample, result_arrays
+from ..system import run_duration
+from ..validate import ConfigError
+from .design import sample as design_sample
+from .sensitivity import analyze, convergence_table
+from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
+from .store import (
+    DONE,
+    FAILED,
+    STORE,
+    check_existing,
+    create,
+    factor_columns,
+    history_coords,
+    read_region,
+    template,
+    write_region,
+)
+
+log = logging.getLogger("vbi.study")
+SENSITIVITY = "sensitivity.nc"
+
+
+# ------------------------------------------------------------------------ worker side
+class _Evaluator:
+    """Per-worker evaluation of samples; built once per study and worker (see :func:`_evaluator`)."""
+
+    def __init__(self, spec: StudySpec, time_grid: np.ndarray | None):
+        self.spec = spec
+        self.time = time_grid
+        self.fn = python_model(spec.model) if spec.model != "vbi" else None
+        sizes = {k: len(v[1]) for k, v in history_coords(spec).items()}
+        if time_grid is not None:
+            sizes["time"] = time_grid.size
+        # per-sample shape of every stored variable (as in the store's template)
+        self.shapes = {k: tuple(sizes[d] for d in output_meta(spec, k)[0])
+                       for k in (*spec.outputs, *spec.histories)}
+
+    def __call__(self, values: dict) -> dict[str, np.ndarray]:
+        spec = self.spec
+        if self.fn is not None:
+            res = self.fn({f.name: v for f, v in values.items()})
+            return {k: np.asarray(res[k], dtype=float) for k in spec.outputs}
+        from ..simulate import run
+
+        cfg = apply_values(spec.base, values)
+        system, hist = run(cfg)
+        arrays = result_arrays(system, hist)
+        out = {k: arrays[k] for k in spec.outputs}
+        for k in spec.histories:
+            out[k] = resample(system.t, arrays[k], self.time)
+        return out
+
+
+_EVALUATORS: dict[str, _Evaluator] = {}
+
+
+def _evaluator(spec: StudySpec, time_grid: np.ndarray | None) -> _Evaluator:
+    # module state lives in the worker process: model parts (bridge modes, profiles) are cached
+    # by vbi.bridge / vbi.track per process as well, so each worker builds them once
+    ev = _EVALUATORS.get(spec.fingerprint)
+    if ev is None:
+        ev = _EVALUATORS[spec.fingerprint] = _Evaluator(spec, time_grid)
+    return ev
+
+
+def run_batch(spec: StudySpec, start: int, X: np.ndarray, time_grid: np.ndarray | None,
+              path: str | None, resume: bool) -> dict:
+    """Evaluate one batch (one chunk) and write it to the store (``path``) or return it.
+
+    Samples already done in the store are read back, not recomputed.  A failing sample is
+    recorded with its error and does not stop the batch.
+    """
+    ev = _evaluator(spec, time_grid)
+    n = X.shape[0]
+    names = [*spec.outputs, *spec.histories]
+    cols = factor_columns(spec, X)
+    status = np.zeros(n, dtype=np.int8)
+    errors = np.full(n, "", dtype=f"<U{ERROR_CHARS}")
+    arrays: dict[str, np.ndarray] = {}
+    if resume and path is not None:
+        old = read_region(Path(path), [*names, "status", "error"], start, start + n)
+        status[:] = np.where(old["status"] == DONE, DONE, 0)
+        arrays = {k: old[k].astype(float) for k in names}
+    else:
+        arrays = {k: np.full((n, *shape), np.nan) for k, shape in ev.shapes.items()}
+    todo = np.flatnonzero(status != DONE)
+    for i in todo:
+        values = {f: cols[f.name][i] for f in spec.factors}
+        try:
+            res = ev(values)
+        except Exception as exc:  # noqa: BLE001 - a failed sample is data, not a crash
+            status[i] = FAILED
+            errors[i] = f"{type(exc).__name__}: {exc}"[:ERROR_CHARS]
+            for k in names:
+                arrays[k][i] = np.nan
+            continue
+        for k in names:
+            arrays[k][i] = res[k]
+        status[i] = DONE
+    summary = {"start": start, "n": n, "computed": int(todo.size), "failed": int(np.sum(status == FAILED)),
+               "errors": [(int(start + i), str(errors[i])) for i in np.flatnonzero(status == FAILED)][:3]}
+    if path is not None:
+        write_region(Path(path), start, arrays, status, errors)
+    else:
+        summary.update(arrays=arrays, status=status, error=errors)
+    return summary
+
+
+# ------------------------------------------------------------------------ client side
+@contextmanager
+def dask_client(spec: StudySpec) -> Iterator:
+    """The Dask client of a study: an existing cluster if one is named (``study.scheduler`` or
+    ``$DASK_SCHEDULER_ADDRESS``), the cluster of the current worker when the study itself runs
+    in a Dask task (Hydra's dask launcher), else a LocalCluster of ``study.workers`` processes."""
+    from distributed import Client, LocalCluster, get_client, get_worker, secede
+
+    logging.getLogger("distributed").setLevel(logging.WARNING)   # the study reports its own progress
+
+    try:
+        get_worker()
+        inside = True
+    except ValueError:
+        inside = False
+    if inside:
+        # leave the worker's thread pool for good: the study's own batches need the slot, and
+        # rejoining at the end could wait forever behind a queued job holding it
+        secede()
+        client = get_client()
+        log.info("running on the Dask cluster of the launching worker (%s)", client.scheduler.address)
+        yield client
+        return
+    if spec.scheduler:
+        try:
+            client = Client(spec.scheduler, timeout=f"{spec.connect_timeout}s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"study.scheduler = {spec.scheduler!r}: cannot connect to the Dask scheduler "
+                              f"within {spec.connect_timeout:g} s ({type(exc).__name__}: {exc}). "
+                              "Start it, fix the address, or unset it to use local workers") from None
+        n = len(client.scheduler_info().get("workers", {}))
+        log.info("connected to Dask scheduler %s (%d workers)", spec.scheduler, n)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
+                           dashboard_address=":0", silence_logs=logging.WARNING)
+    client = Client(cluster)
+    log.info("started a LocalCluster of %d worker processes (dashboard %s)", spec.workers, client.dashboard_link)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+class Progress:
+    """Samples done / total, rate and ETA: a live line on a terminal, periodic lines in the log."""
+
+    def __init__(self, total: int, done: int, enabled: bool = True):
+        self.total, self.done, self.start_done = total, done, done
+        self.t0 = self.last_log = time.perf_counter()
+        self.enabled = enabled
+        self.tty = enabled and sys.stderr.isatty()
+
+    def update(self, n: int) -> None:
+        self.done += n
+        now = time.perf_counter()
+        rate = (self.done - self.start_done) / max(now - self.t0, 1e-9)
+        eta = (self.total - self.done) / rate if rate > 0 else math.inf
+        frac = self.done / self.total
+        text = (f"{self.done}/{self.total} samples ({frac:.0%}), {rate:.1f} runs/s, "
+                f"ETA {eta:.0f} s" if math.isfinite(eta) else f"{self.done}/{self.total} samples")
+        if self.tty:
+            bar = "#" * int(30 * frac)
+            sys.stderr.write(f"\r[{bar:<30s}] {text}   ")
+            sys.stderr.flush()
+        if self.enabled and (now - self.last_log > 10 or self.done == self.total):
+            self.last_log = now
+            log.info("progress: %s", text)
+
+    def close(self) -> float:
+        if self.tty:
+            sys.stderr.write("\n")
+        return (self.done - self.start_done) / max(time.perf_counter() - self.t0, 1e-9)
+
+
+def history_grid(spec: StudySpec, X: np.ndarray) -> np.ndarray | None:
+    """Common time grid of the kept histories: long enough for the slowest sample."""
+    if not spec.histories:
+        return None
+    cols = factor_columns(spec, X)
+    t_max = 0.0
+    for i in range(X.shape[0]):
+        cfg = apply_values(spec.base, {f: cols[f.name][i] for f in spec.factors})
+        t_max = max(t_max, run_duration(cfg))
+    return spec.history_dt * np.arange(int(np.ceil(t_max / spec.history_dt)) + 1)
+
+
+def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset:
+    """Run (or resume) a study in ``run_dir``; return the store, opened lazily.
+
+    Raises
+    ------
+    vbi.ConfigError : a store of another study in the run dir, or an unreachable scheduler;
+        nothing is written in either case.
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / STORE
+    X = design_sample(spec.design, list(spec.factors), spec.n, spec.seed, second_order=spec.second_order,
+                      morris_levels=spec.morris_levels)
+    status = check_existing(path, spec)                 # raises before anything is written
+    n, b = X.shape[0], spec.batch_size
+    if status is not None and np.all(status == DONE):
+        log.info("%s: all %d samples already done", path, n)
+    else:
+        grid = history_grid(spec, X)
+        with dask_client(spec) as client:
+            if status is None:
+                run_dir.mkdir(parents=True, exist_ok=True)
+                create(path, template(spec, X, grid), b)
+                status = np.zeros(n, dtype=np.int8)
+                log.info("study %s: %s design, %d samples in %d batches -> %s", spec.name, spec.design, n,
+                         math.ceil(n / b), path)
+            else:
+                log.info("resuming %s: %d of %d samples done, %d failed before (rerun)", path,
+                         int(np.sum(status == DONE)), n, int(np.sum(status == FAILED)))
+            _evaluate(client, spec, X, grid, path, status)
+    if spec.sensitivity and spec.design in ("sobol", "morris"):
+        write_sensitivity(spec, path, X, run_dir)
+    return open_study(run_dir)
+
+
+def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: np.ndarray) -> None:
+    from distributed import as_completed
+
+    n, b = X.shape[0], spec.batch_size
+    starts = [s for s in range(0, n, b) if np.any(status[s:s + b] != DONE)]
+    resume = bool(np.any(status == DONE))
+    spec_f = client.scatter(spec, broadcast=True)       # shipped once, not with every task
+    grid_f = client.scatter(grid, broadcast=True) if grid is not None else None
+    target = str(path) if spec.write_from == "workers" else None
+    futures = [client.submit(run_batch, spec_f, s, X[s:s + b], grid_f, target,
+                             resume and bool(np.any(status[s:s + b] == DONE)),
+                             key=f"vbi-batch-{spec.fingerprint}-{s}", retries=1, pure=False)
+               for s in starts]
+    progress = Progress(n, int(np.sum(status == DONE)), spec.progress)
+    failed, first_errors = 0, []
+    for fut in as_completed(futures):
+        res = fut.result()
+        if target is None:
+            write_region(path, res["start"], res["arrays"], res["status"], res["error"])
+        failed += res["failed"]
+        first_errors += res["errors"]
+        progress.update(res["computed"])
+    rate = progress.close()
+    log.info("evaluated at %.1f runs/s", rate)
+    if failed:
+        log.warning("%d samples failed (recorded in the store's 'error' and rerun on resume); first: %s",
+                    failed, "; ".join(f"sample {i}: {e}" for i, e in first_errors[:3]))
+
+
+def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path) -> xr.Dataset | None:
+    """Sobol / Morris indices of every output to ``sensitivity.nc`` (all samples must be done)."""
+    # read with zarr, not through dask: inside a Dask task (the Hydra dask launcher) a dask
+    # compute would wait for the worker thread this study occupies
+    data = read_region(path, [*spec.outputs, "status"], 0, X.shape[0])
+    status = data["status"]
+    if np.any(status != DONE):
+        log.warning("sensitivity skipped: %d samples are not done (rerun the study to retry them)",
+                    int(np.sum(status != DONE)))
+        return None
+    Y = {k: data[k] for k in spec.outputs}
+    units = {k: output_meta(spec, k)[1] for k in spec.outputs}
+    sens = analyze(spec.design, list(spec.factors), X, Y, second_order=spec.second_order, seed=spec.seed,
+                   morris_levels=spec.morris_levels, units=units)
+    sens.attrs.update({"study": spec.name, "fingerprint": spec.fingerprint, "n": spec.n,
+                       "n_samples": int(X.shape[0])})
+    for name in ("output", "parameter"):
+        sens[name].attrs.update({"units": "1", "long_name": name})
+    out = run_dir / SENSITIVITY
+    tmp = out.with_suffix(".nc.tmp")
+    sens.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, out)   # a reader never sees a half-written file
+    if sens.attrs.get("skipped_outputs"):
+        log.info("not analysed: %s", sens.attrs["skipped_outputs"])
+    for o in sens.output.values:
+        if "S1" in sens:
+            log.info("%s\n%s", o, _index_table(sens, str(o)))
+    if "S1_convergence" in sens:
+        log.info("convergence of the indices:\n%s", convergence_table(sens, str(sens.output.values[0])))
+    log.info("sensitivity indices -> %s", out)
+    return sens
+
+
+def _index_table(sens: xr.Dataset, output: str) -> str:
+    rows = [f"  {'parameter':<22s} {'S1':>8s} {'+-':>6s} {'ST':>8s} {'+-':>6s}"]
+    s = sens.sel(output=output)
+    for p in sens.parameter.values:
+        q = s.sel(parameter=p)
+        rows.append(f"  {str(p):<22s} {float(q.S1):8.3f} {float(q.S1_conf):6.3f} {float(q.ST):8.3f} "
+                    f"{float(q.ST_conf):6.3f}")
+    return "\n".join(rows)
+
+
+def open_study(path: str | Path) -> xr.Dataset:
+    """Open a study store from its run dir or the ``study.zarr`` path.
+
+    The factors are coordinates on ``sample``, and every per-sample variable (factors,
+    scalar outputs, status, design matrix) is loaded: they are small, and selection
+    (``st.where(st.speed_kmh > 250, drop=True)``) and grouping (``st.daf.groupby("irregularity_class")``)
+    then work as on any in-memory dataset.  Time histories stay lazy (dask) until used.
+    """
+    p = Path(path)
+    if p.is_dir() and (p / STORE).exists():
+        p = p / STORE
+    if not p.exists():
+        raise FileNotFoundError(f"{path}: no {STORE} there")
+    ds = xr.open_zarr(p, consolidated=True)
+    factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
+    ds = ds.set_coords([f for f in factors if f in ds.data_vars])
+    for var in ds.variables.values():
+        if set(var.dims) <= {"sample", "parameter"}:
+            var.load()
+    return ds

@@ -1,0 +1,436 @@
+"""Study definitions: the typed schema, discovery of ``studies/*.yaml`` and validation.
+
+A study file is a Hydra config of the ``study`` group (package ``_global_``): its defaults list
+picks the base run's presets (``override /vehicle: rail_car_10dof``), top-level keys change the
+base run, and its ``study:`` node names the design, the factors and the outputs.  Everything is
+checked here, before any store is touched, with messages that name the key and what is allowed.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import importlib
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional
+
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+from ..config import PRESET_GROUPS, RunSchema, available_presets, hydra_compose, preset
+from ..results import HISTORIES, SCALARS, VARIABLES
+from ..system import GROUPS as REGISTRIES
+from ..system import build_system, check_run_keys
+from ..validate import ConfigError, get, has, parse_key, put, suggest
+from .design import DESIGNS, Factor, n_samples
+
+STUDIES_PACKAGE = "vbi.studies"
+GROUPS = PRESET_GROUPS
+DEFAULT_OUTPUTS = ["peak_midspan_displacement", "daf", "peak_midspan_acceleration", "peak_body_acceleration",
+                   "peak_contact_force", "min_contact_force"]
+ERROR_CHARS = 240   # stored length of a failed sample's error message
+
+
+# ------------------------------------------------------------------------------ schema
+@dataclass
+class FactorSchema:
+    """One factor of a study file (exactly one of ``range``, ``scale``, ``levels``)."""
+
+    key: str = MISSING                    # dotted config key (vehicle.body_mass) or a group (solver)
+    range: Optional[List[float]] = None   # [low, high] in the key's units
+    scale: Optional[List[float]] = None   # [low, high] multipliers of the base run's value
+    levels: Optional[List[Any]] = None    # discrete values (numbers or preset names)
+    n_levels: Optional[int] = None        # grid design: points on a range / scale
+    units: Optional[str] = None           # default: from the key
+    long_name: Optional[str] = None
+
+
+@dataclass
+class StudySchema:
+    """The ``study:`` node; types are enforced by Hydra when the study is composed."""
+
+    name: str = ""                        # default: the study file's name
+    description: str = ""
+    design: str = "sobol"                 # grid | sobol | morris | lhs
+    n: int = 64                           # sobol: base samples (power of 2); morris: trajectories; lhs: points
+    seed: int = 0
+    second_order: bool = False            # sobol: also S2 (n (2D + 2) runs instead of n (D + 2))
+    morris_levels: int = 4
+    factors: Dict[str, FactorSchema] = field(default_factory=dict)
+    outputs: List[str] = field(default_factory=lambda: list(DEFAULT_OUTPUTS))
+    histories: List[str] = field(default_factory=list)   # time histories kept per sample
+    history_dt: float = 0.002             # [s] common time grid of the kept histories
+    model: str = "vbi"                    # vbi, or python:package.module:function
+    workers: int = 2                      # LocalCluster size when no scheduler is named
+    scheduler: Optional[str] = None       # tcp://host:port; default: $DASK_SCHEDULER_ADDRESS
+    connect_timeout: float = 10.0         # [s]
+    batch_size: Optional[int] = None      # samples per Dask task (= zarr chunk); None: auto
+    write_from: str = "workers"           # workers (shared file system) | client
+    progress: bool = True
+    sensitivity: bool = True              # sensitivity.nc at the end (sobol, morris)
+    report: bool = True                   # vbi-study builds the report at its end (vbi-report)
+    notes: str = ""                       # text for the report (e.g. comparison with the thesis)
+
+
+@dataclass
+class StudyAppSchema(RunSchema):
+    """Top level of the ``vbi-study`` config: the base run plus ``study``."""
+
+    study: StudySchema = field(default_factory=StudySchema)
+
+
+def study_dirs() -> list[Path]:
+    """Where study files are looked up, first found wins: ``$VBI_STUDY_PATH``
+    (os.pathsep-separated), ./studies, and the studies shipped with the package."""
+    from importlib import resources
+
+    extra = [Path(p) for p in os.environ.get("VBI_STUDY_PATH", "").split(os.pathsep) if p]
+    dirs = [*extra, Path.cwd() / "studies", Path(str(resources.files(STUDIES_PACKAGE)))]
+    seen, out = set(), []
+    for d in dirs:
+        r = d.resolve()
+        if r not in seen and r.is_dir():
+            seen.add(r)
+            out.append(r)
+    return out
+
+
+def shipped_studies() -> list[str]:
+    """Names of the study files found in :func:`study_dirs` (no file is parsed)."""
+    return sorted({p.stem for d in study_dirs() for p in d.glob("*.yaml")})
+
+
+def study_file(name: str) -> Path:
+    """The file of study ``name`` (a name, not a path), first found in :func:`study_dirs`."""
+    if not isinstance(name, str) or not name or not name.replace("_", "a").replace("-", "a").isalnum():
+        raise ConfigError(f"study = {name!r}: a study is named by its file name without .yaml (letters, digits, "
+                          f"_ and -); shipped studies: {', '.join(shipped_studies())}")
+    for d in study_dirs():
+        if (d / f"{name}.yaml").is_file():
+            return d / f"{name}.yaml"
+    raise ConfigError(f"study = {name!r}: no such study file in {', '.join(map(str, study_dirs()))}; "
+                      f"available: {', '.join(shipped_studies())}")
+
+
+def register_studies(names: list[str]) -> list[Path]:
+    """Register the schema and the named studies in Hydra's ConfigStore; only these study files
+    are read, so a broken file elsewhere does not stop another study."""
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    cs.store(name="vbi_study_schema", node=StudyAppSchema)
+    paths = []
+    for name in names:
+        path = study_file(name)
+        try:
+            node = OmegaConf.load(path)
+        except Exception as exc:  # noqa: BLE001 - YAML and OmegaConf raise many kinds
+            raise ConfigError(f"{path}: not a readable study file ({type(exc).__name__}: "
+                              f"{' '.join(str(exc).split())})") from None
+        if not isinstance(node, DictConfig) or not isinstance(node.get("study"), DictConfig):
+            raise ConfigError(f"{path}: a study file needs a 'study:' section (see studies/README.md)")
+        if not node.study.get("name"):
+            node.study.name = name
+        cs.store(group="study", name=name, node=node, package="_global_")
+        paths.append(path)
+    return paths
+
+
+def compose_study(name: str, overrides: list[str] | None = None) -> DictConfig:
+    """Compose ``vbi-study``'s configuration for study ``name`` in Python (as the CLI does)."""
+    register_studies([name])
+    cfg = hydra_compose("study", [f"study={name}", *(overrides or [])])
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("hydra", None)
+    return OmegaConf.create(plain)
+
+
+# --------------------------------------------------------------------------- validated
+@dataclass(frozen=True)
+class StudySpec:
+    """A validated study: the design, its factors and outputs, the base run and run settings."""
+
+    name: str
+    description: str
+    design: str
+    n: int
+    seed: int
+    second_order: bool
+    morris_levels: int
+    factors: tuple[Factor, ...]
+    outputs: tuple[str, ...]
+    histories: tuple[str, ...]
+    history_dt: float
+    model: str
+    base: dict                      # resolved base run configuration (plain)
+    batch_size: int
+    workers: int
+    scheduler: str | None
+    connect_timeout: float
+    write_from: str
+    progress: bool
+    sensitivity: bool
+    report: bool = True
+    notes: str = ""
+    long_names: dict = field(default_factory=dict)   # factor name -> long name
+
+    @property
+    def n_samples(self) -> int:
+        return n_samples(self.design, list(self.factors), self.n, self.second_order)
+
+    def identity(self) -> dict:
+        """What defines the study's results (the store's fingerprint is a hash of it)."""
+        return {"name": self.name, "design": self.design, "n": self.n, "seed": self.seed,
+                "second_order": self.second_order, "morris_levels": self.morris_levels,
+                "factors": [f.__dict__ for f in self.factors], "outputs": list(self.outputs),
+                "histories": list(self.histories), "history_dt": self.history_dt, "model": self.model,
+                "base": self.base}
+
+    @property
+    def fingerprint(self) -> str:
+        return hashlib.sha256(json.dumps(self.identity(), sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _err(key: str, msg: str) -> ConfigError:
+    return ConfigError(f"{key}: {msg}")
+
+
+def key_units(key: str) -> str:
+    """SI units of a configuration key (speed in km/h, as its name says)."""
+    last = key.rsplit(".", 1)[-1]
+    table = {"speed_kmh": "km/h", "E": "Pa", "I": "m4", "mass_per_length": "kg m-1", "force": "N",
+             "dt": "s", "free_vibration_s": "s", "spans": "m", "output_x": "m", "omega_l": "rad m-1",
+             "omega_u": "rad m-1"}
+    if last in table:
+        return table[last]
+    for suffix, unit in (("_inertia", "kg m2"), ("_mass", "kg"), ("_stiffness", "N m-1"),
+                         ("_damping", "N s m-1"), ("_distance", "m"), ("_wheelbase", "m")):
+        if last.endswith(suffix) or last == suffix[1:]:
+            return unit
+    return "1"
+
+
+def load_study(cfg: DictConfig | dict) -> StudySpec:
+    """Validate a composed ``vbi-study`` configuration; raise :class:`ConfigError` on bad input."""
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else copy.deepcopy(cfg)
+    st = plain.pop("study", None) or {}
+    plain.pop("hydra", None)
+    base = plain
+    design = st.get("design")
+    if design not in DESIGNS:
+        raise _err("study.design", f"{design!r}: must be one of {', '.join(DESIGNS)}")
+    n = st.get("n")
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise _err("study.n", f"{n!r}: must be an integer >= 1")
+    if design == "sobol" and n & (n - 1):
+        lo = 2 ** int(math.log2(n))
+        raise _err("study.n", f"{n}: a Sobol design needs a power of 2 (e.g. {lo} or {2 * lo})")
+    if design in ("morris", "lhs") and n < 2:
+        raise _err("study.n", f"{n}: a {design} design needs n >= 2")
+    model = st.get("model", "vbi")
+    if model != "vbi":
+        python_model(model)   # import now: a typo fails before any work
+    raw = st.get("factors") or {}
+    if not raw:
+        raise _err("study.factors", "a study needs at least one factor")
+    if model == "vbi":
+        try:
+            build_system(base)
+        except ConfigError as exc:
+            raise ConfigError(f"the study's base run is invalid: {exc}") from None
+    else:
+        check_run_keys(base)
+    factors, long_names = [], {}
+    for name, fs in raw.items():
+        f, long_name = _factor(name, fs, design, base, model)
+        factors.append(f)
+        long_names[name] = long_name
+    outputs = tuple(st.get("outputs") or ())
+    histories = tuple(st.get("histories") or ())
+    if not outputs:
+        raise _err("study.outputs", "name at least one output")
+    if model == "vbi":
+        for key, names, allowed in (("study.outputs", outputs, SCALARS), ("study.histories", histories, HISTORIES)):
+            bad = [o for o in names if o not in allowed]
+            if bad:
+                raise _err(key, f"{bad}: unknown; allowed: {', '.join(allowed)}")
+    elif histories:
+        raise _err("study.histories", "time histories are only available for model = vbi")
+    clash = [f.name for f in factors if f.name in outputs or f.name in histories or f.name in RESERVED]
+    if clash:
+        raise _err("study.factors", f"{clash}: factor names must differ from output names and {RESERVED}")
+    hdt = st.get("history_dt", 0.002)
+    if histories and not (isinstance(hdt, (int, float)) and hdt > 0):
+        raise _err("study.history_dt", f"{hdt!r}: must be a time step > 0 [s]")
+    if model == "vbi":
+        for f in factors:
+            _check_factor_values(f, base)
+    spec_n = n_samples(design, factors, n, bool(st.get("second_order")))
+    batch = st.get("batch_size")
+    if batch is None:
+        batch = auto_batch_size(spec_n)
+    elif not isinstance(batch, int) or batch < 1:
+        raise _err("study.batch_size", f"{batch!r}: must be an integer >= 1 or null (auto)")
+    write_from = st.get("write_from", "workers")
+    if write_from not in ("workers", "client"):
+        raise _err("study.write_from", f"{write_from!r}: must be workers or client")
+    workers = st.get("workers", 2)
+    if not isinstance(workers, int) or workers < 1:
+        raise _err("study.workers", f"{workers!r}: must be an integer >= 1")
+    scheduler = st.get("scheduler") or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    name = st.get("name") or "study"
+    return StudySpec(
+        name=name, description=st.get("description", ""), design=design, n=n, seed=int(st.get("seed", 0)),
+        second_order=bool(st.get("second_order", False)), morris_levels=int(st.get("morris_levels", 4)),
+        factors=tuple(factors), outputs=outputs, histories=histories, history_dt=float(hdt), model=model,
+        base=base, batch_size=int(batch), workers=workers, scheduler=scheduler,
+        connect_timeout=float(st.get("connect_timeout", 10.0)), write_from=write_from,
+        progress=bool(st.get("progress", True)), sensitivity=bool(st.get("sensitivity", True)),
+        report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names)
+
+
+RESERVED = ("sample", "time", "wheel", "dof", "dof_units", "parameter", "status", "error", "design_matrix")
+
+
+def auto_batch_size(n: int) -> int:
+    """Samples per task: ~64 tasks, each 8..64 samples (a rail-car run is ~10 ms, a task >= 0.1 s)."""
+    return int(min(64, max(8, math.ceil(n / 64))))
+
+
+def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[Factor, str]:
+    pre = f"study.factors.{name}"
+    if not name.isidentifier():
+        raise _err(pre, "a factor name must be a valid identifier (letters, digits, _)")
+    key = fs.get("key")
+    if not key:
+        raise _err(f"{pre}.key", "missing: name the configuration key the factor sets")
+    given = [k for k in ("range", "scale", "levels") if fs.get(k) is not None]
+    if len(given) != 1:
+        raise _err(pre, f"give exactly one of range, scale or levels (got {given or 'none'})")
+    kind = given[0]
+    group = key in GROUPS
+    if model == "vbi":
+        if group and kind != "levels":
+            raise _err(f"{pre}.key", f"{key!r} is a preset group: give levels (preset names)")
+        if not group:
+            _check_factor_key(pre, key, base)
+    units = fs.get("units") or (key_units(key) if model == "vbi" else "1")
+    long_name = fs.get("long_name") or (f"{key} preset" if group else key)
+    n_levels = fs.get("n_levels")
+    if kind == "levels":
+        levels = [_freeze(v) for v in fs["levels"]]
+        if not levels:
+            raise _err(f"{pre}.levels", "empty: give at least one level")
+        if len(set(map(repr, levels))) != len(levels):
+            raise _err(f"{pre}.levels", f"{levels}: levels must be distinct")
+        if group:
+            allowed = available_presets()[key]
+            bad = [lv for lv in levels if lv not in allowed]
+            if bad:
+                raise _err(f"{pre}.levels", f"{bad}: unknown {key} presets; allowed: {', '.join(allowed)}")
+        return Factor(name, key, levels=tuple(levels), units=units), long_name
+    lo_hi = fs[kind]
+    if (not isinstance(lo_hi, list) or len(lo_hi) != 2
+            or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lo_hi)):
+        raise _err(f"{pre}.{kind}", f"{lo_hi!r}: must be [low, high], two finite numbers")
+    lo, hi = map(float, lo_hi)
+    if not lo < hi:
+        raise _err(f"{pre}.{kind}", f"[{lo:g}, {hi:g}] is empty: need low < high")
+    if kind == "scale":
+        bv = get(base, key)
+        if not isinstance(bv, (int, float)) or isinstance(bv, bool):
+            hint = f" (scale one element, e.g. {key}[0])" if isinstance(bv, list) else ""
+            raise _err(f"{pre}.scale", f"the base value of {key} ({bv!r}) is not a number{hint}; "
+                       "use range or levels")
+    if design == "grid" and not (isinstance(n_levels, int) and n_levels >= 2):
+        raise _err(f"{pre}.n_levels", f"{n_levels!r}: a grid design needs n_levels >= 2 for a {kind} factor "
+                   "(or give levels)")
+    return Factor(name, key, lo, hi, relative=kind == "scale", n_levels=n_levels, units=units), long_name
+
+
+def _leaf_keys(d: dict, prefix: str = "") -> list[str]:
+    out = []
+    for k, v in d.items():
+        out += _leaf_keys(v, f"{prefix}{k}.") if isinstance(v, dict) else [f"{prefix}{k}"]
+    return out
+
+
+def _check_factor_key(pre: str, key: str, base: dict) -> None:
+    """A factor's key must be a key of the base run (or of the model a group names), and a list
+    element must be inside its list."""
+    parts = parse_key_or_error(pre, key)
+    head = ".".join(str(p) for p in parts[:2] if isinstance(p, str))
+    group = parts[0] if len(parts) > 1 else None
+    known = has(base, key) or (group in GROUPS and isinstance(parts[1], str) and len(parts) == 2
+                               and parts[1] in REGISTRIES[group].keys_of(base.get(group) or {}))
+    if not known:
+        if has(base, head) and isinstance(parts[-1], int):
+            val = get(base, key.rsplit("[", 1)[0])
+            what = (f"has {len(val)} elements" if isinstance(val, list)
+                    else f"is {val!r}, not a list (give it as a list in the base run to vary one element)")
+            raise _err(f"{pre}.key", f"{key!r}: {key.rsplit('[', 1)[0]} {what}")
+        raise _err(f"{pre}.key", f"{key!r} is not a key of the base run{suggest(key, _leaf_keys(base))} "
+                   f"(keys there: {', '.join(_leaf_keys(base))}; or a preset group: {', '.join(GROUPS)})")
+
+
+def parse_key_or_error(pre: str, key: str) -> list:
+    try:
+        return parse_key(key)
+    except ConfigError as exc:
+        raise _err(f"{pre}.key", str(exc)) from None
+
+
+def _freeze(v: Any) -> Any:
+    """A level as a hashable value (lists become tuples)."""
+    return tuple(_freeze(x) for x in v) if isinstance(v, (list, tuple)) else v
+
+
+def _thaw(v: Any) -> Any:
+    return [_thaw(x) for x in v] if isinstance(v, (list, tuple)) else v
+
+
+def _check_factor_values(f: Factor, base: dict) -> None:
+    """Build the base run at each level / both ends of the range: a bad value fails now, with
+    the key's own message, not as thousands of failed samples."""
+    if f.discrete:
+        values = list(f.levels)
+    else:
+        ends = (f.low, f.high)
+        values = [v * float(get(base, f.key)) for v in ends] if f.relative else list(ends)
+    for v in values:
+        try:
+            build_system(apply_values(base, {f: v}))
+        except ConfigError as exc:
+            raise ConfigError(f"study.factors.{f.name} ({f.key} = {v!r}) gives an invalid run: {exc}") from None
+
+
+def apply_values(base: dict, values: dict[Factor, Any]) -> dict:
+    """The run configuration of one sample: presets first, then keys (values are final, i.e.
+    relative factors already multiplied; a list-valued level may come as its stored label)."""
+    cfg = json.loads(json.dumps(base))
+    for f, v in sorted(values.items(), key=lambda kv: kv[0].key not in GROUPS):
+        if f.key in GROUPS:
+            cfg[f.key] = copy.deepcopy(preset(f.key, str(v)))
+        else:
+            put(cfg, f.key, f.config_value(v))
+    return cfg
+
+
+def python_model(spec: str) -> Callable[[dict], dict]:
+    """Import ``python:package.module:function`` (a function of factor values -> outputs)."""
+    if not spec.startswith("python:") or spec.count(":") != 2:
+        raise _err("study.model", f"{spec!r}: must be vbi or python:package.module:function")
+    _, mod, fn = spec.split(":")
+    try:
+        return getattr(importlib.import_module(mod), fn)
+    except (ImportError, AttributeError) as exc:
+        raise _err("study.model", f"{spec!r}: cannot import ({exc})") from None
+
+
+def output_meta(spec: StudySpec, name: str) -> tuple[tuple[str, ...], str, str]:
+    """(dims, units, long_name) of a stored output or history."""
+    if spec.model == "vbi":
+        return VARIABLES[name]
+    return (), "1", name

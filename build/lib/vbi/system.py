@@ -1,0 +1,167 @@
+"""The interaction system: everything a solver needs, built once per configuration.
+
+Bridge (generalised coordinates), vehicle matrices, the time grid, the contact geometry of every
+wheel at every step, the irregularity under every wheel and the vehicle's initial static state.
+
+The data path is ``validate(cfg) -> RunParts`` (every key checked, each model built by its
+registry, nothing time-dependent) and ``build_system(cfg) -> System`` (the discretisation
+policy applied, the bridge resolved up to f_max, the time grid and contact tables built).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from . import discretisation
+from .bridge import BRIDGES, BridgeModel, build_bridge
+from .contact import ContactGeometry, geometry
+from .newmark import coefficients
+from .solvers import SOLVERS
+from .track import PROFILES, Profile, build_profile
+from .validate import ConfigError, Node, check_keys
+from .vehicles import VEHICLES, Vehicle, build_vehicle
+
+RUN_KEYS = ("speed_kmh", "bridge", "vehicle", "track", "solver")
+GROUPS = {"bridge": BRIDGES, "vehicle": VEHICLES, "track": PROFILES, "solver": SOLVERS}
+MAX_SPEED_KMH = 1500.0
+
+
+@dataclass(frozen=True)
+class RunParts:
+    """The validated parts of a run, before its time grid: what solvers' ``check`` hooks see."""
+
+    speed: float                 # [m/s]
+    solver: str
+    beta: float
+    gamma: float
+    dt: float | None             # the user's time step, None = auto
+    free_vibration: float | None  # the user's free-vibration tail, None = auto
+    coarse: BridgeModel          # coarse bridge model: f1 and the EN cut-off
+    vehicle: Vehicle
+    profile: Profile
+
+
+def plain(cfg: DictConfig | dict) -> dict:
+    """A resolved plain-dict copy of a configuration (fast lookups, no OmegaConf nodes)."""
+    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+
+
+def check_run_keys(cfg: dict, extra: tuple[str, ...] = ()) -> None:
+    """Every key of a plain run configuration (``extra``: more top-level keys, such as
+    ``study``) must be known to the models it names; ConfigError naming the first unknown key
+    and the closest valid one otherwise."""
+    if not isinstance(cfg, dict):
+        raise ConfigError(f"a run configuration must be a mapping of keys, not {type(cfg).__name__}")
+    check_keys(cfg, (*RUN_KEYS, *extra), "", "a run configuration")
+    for group, registry in GROUPS.items():
+        registry.select(Node(cfg.get(group), group))
+
+
+def validate(cfg: DictConfig | dict) -> RunParts:
+    """Check every key of a run configuration and build its models (raises ConfigError)."""
+    cfg = plain(cfg)
+    check_run_keys(cfg)
+    top = Node(cfg, "")
+    speed = top.number("speed_kmh", gt=0, le=MAX_SPEED_KMH) / 3.6
+    sol = Node(cfg.get("solver"), "solver")
+    solver = SOLVERS.select(sol)
+    beta = sol.number("beta", gt=0, default=0.25)
+    gamma = sol.number("gamma", ge=0.5, default=0.5)
+    if beta < 0.25 * (0.5 + gamma) ** 2 - 1e-12:
+        raise ConfigError(f"solver.beta = {beta}: must be >= (gamma + 1/2)^2 / 4 = "
+                          f"{0.25 * (0.5 + gamma) ** 2:.6g} for unconditional stability")
+    parts = RunParts(speed, sol.get("name"), beta, gamma, sol.auto_number("dt", gt=0),
+                     sol.auto_number("free_vibration_s", ge=0), build_bridge(cfg), build_vehicle(cfg),
+                     build_profile(cfg))
+    if hasattr(solver, "check"):
+        solver.check(parts)
+    return parts
+
+
+def build_system(cfg: DictConfig | dict) -> System:
+    """Validate a configuration and build the interaction system (see :mod:`vbi.discretisation`)."""
+    cfg = plain(cfg)
+    p = validate(cfg)
+    f_max = discretisation.highest_frequency(p.coarse.f_cut_en, discretisation.vehicle_max_frequency(p.vehicle),
+                                             p.speed, p.profile.omega_max)
+    bridge = build_bridge(cfg, f_max)
+    dt = discretisation.time_step(f_max, p.dt)
+    return assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma)
+
+
+def free_vibration(parts: RunParts) -> float:
+    """Time simulated after the last axle leaves [s]: the user's, or two periods of mode 1."""
+    return 2.0 / parts.coarse.freqs[0] if parts.free_vibration is None else parts.free_vibration
+
+
+def run_duration(cfg: DictConfig | dict) -> float:
+    """Simulated time of a configuration [s] (vehicle on and off the bridge plus the free-vibration
+    tail), without building the system: studies size their common history grid with it."""
+    p = validate(cfg)
+    return (p.coarse.length + float(np.max(p.vehicle.axle_offsets))) / p.speed + free_vibration(p)
+
+
+@dataclass
+class System:
+    """A vehicle on a bridge at constant speed, on a uniform time grid ``t_k = k dt``."""
+
+    bridge: BridgeModel
+    vehicle: Vehicle
+    profile: object
+    speed: float
+    t: np.ndarray
+    dt: float
+    beta: float
+    gamma: float
+    geo: ContactGeometry
+    static_loads: np.ndarray   # (n_w,) static wheel loads on smooth rigid ground [N]
+    u_ref: np.ndarray          # (n_v,) static equilibrium on smooth rigid ground
+    load: np.ndarray           # (n_v,) gravity - K u_ref: the load of the equations about u_ref
+    u0: np.ndarray             # (n_v,) initial displacement, measured from u_ref
+    v0: np.ndarray
+    a0: np.ndarray
+    t_exit: float              # time at which the last wheel leaves the bridge [s]
+
+    @property
+    def newmark(self) -> np.ndarray:
+        return coefficients(self.dt, self.beta, self.gamma)
+
+    @property
+    def n_up(self) -> int:
+        return self.vehicle.n_dofs - self.vehicle.n_wheels
+
+
+def assemble_system(bridge: BridgeModel, vehicle: Vehicle, profile, speed: float, dt: float,
+                    free_vibration: float, beta: float = 0.25, gamma: float = 0.5) -> System:
+    """Build the time grid and contact tables and put the vehicle in static equilibrium with its
+    first wheel at the bridge entrance.
+
+    Parameters
+    ----------
+    speed : [m/s]; dt : time step [s]; free_vibration : time simulated after the last wheel
+        leaves the bridge [s].
+    """
+    t_exit = (bridge.length + float(np.max(vehicle.axle_offsets))) / speed
+    n_steps = int(np.ceil((t_exit + free_vibration) / dt - 1e-9))
+    t = dt * np.arange(n_steps + 1)
+    geo = geometry(bridge, profile, t, speed, vehicle.axle_offsets)
+    u_ref, static_loads = vehicle.static_state(np.zeros(vehicle.n_wheels))
+    u0, _ = vehicle.static_state(geo.r[0, :, 0])
+    v0 = np.zeros_like(u0)
+    a0 = np.zeros_like(u0)
+    if vehicle.n_dofs:
+        # wheels follow the profile from the start (zero gap); the upper part starts at rest
+        up, w = vehicle.upper_dofs, vehicle.contact_dofs
+        v0[w] = speed * geo.r[0, :, 1]
+        a0[w] = speed**2 * geo.r[0, :, 2]
+        if up.size:
+            rhs = vehicle.gravity[up] - vehicle.C[up] @ v0 - vehicle.K[up] @ u0 - vehicle.M[np.ix_(up, w)] @ a0[w]
+            a0[up] = np.linalg.solve(vehicle.M[np.ix_(up, up)], rhs)
+    # Solvers integrate the motion about the static state u_ref (the wheels of u_ref sit at 0, so
+    # the contact constraint is unchanged): the soft suspension's ~1 m static sag would otherwise
+    # cost digits in the Newmark history terms a0 M u at small time steps.
+    load = vehicle.gravity - vehicle.K @ u_ref if vehicle.n_dofs else np.zeros(0)
+    return System(bridge, vehicle, profile, speed, t, dt, beta, gamma, geo, static_loads, u_ref, load,
+                  u0 - u_ref, v0, a0, t_exit)

@@ -1,0 +1,350 @@
+"""Random irregularities from the thesis PSD (Appendix A, corrected): ``track.type: psd``.
+
+Power spectral density
+----------------------
+The irregularity PSD (thesis Eq. A.1) is used as a **one-sided** PSD in
+m^2/(rad/m), with the spatial angular frequency ``Omega`` in rad/m::
+
+    S(Omega) = A_v * Omega_c**2 / ((Omega**2 + Omega_r**2) * (Omega**2 + Omega_c**2))
+
+so that the profile variance is ``sigma^2 = int_{band} S(Omega) dOmega``.
+Class parameters (thesis Table A-1) are in :data:`CLASSES`; the default band is
+``Omega_l = 0.0209`` to ``Omega_u = 12.5664`` rad/m (wavelengths 300 m .. 0.5 m).
+
+Spectral representation
+-----------------------
+``r(x) = sum_n A_n cos(Omega_n x + phi_n)`` with
+
+* ``dOmega = (Omega_u - Omega_l) / N`` (``N = n_harmonics``),
+* ``Omega_n = n * dOmega`` for every integer ``n`` with
+  ``Omega_l <= n * dOmega <= Omega_u`` (``N`` harmonics for the defaults),
+* ``A_n = sqrt(2 * int_{cell_n} S dOmega)`` with ``cell_n = [(n - 1/2) dOmega, (n + 1/2) dOmega]``
+  clipped to the band (closed-form integral, :func:`psd_integral`),
+* ``phi_n`` iid uniform on ``[0, 2 pi)``, drawn in ascending-frequency order
+  from ``numpy.random.default_rng(seed)``.
+
+Hence ``variance = sum_n A_n**2 / 2 = int_{Omega_l}^{Omega_u} S dOmega`` exactly.  Because every
+frequency is an integer multiple of
+``dOmega`` the profile is *exactly* periodic with the sampling length
+``L_s = 2 pi / dOmega`` (about 1773 m for the defaults).
+
+.. note:: **Correction w.r.t. the thesis.**  Thesis Eq. (A.4) uses
+   ``A_n = sqrt(S(Omega_n) dOmega / pi)``, which gives a variance that is a
+   factor ``1/pi`` (RMS ``1/sqrt(pi)``) smaller than the integral of the
+   one-sided PSD.  That factor is *not* reproduced here.
+
+Sign convention
+---------------
+``r(x)`` is the deviation of the running surface, **positive downward** (a dip),
+like every vertical displacement in the package.  ``r'`` and ``r''`` are the
+derivatives with respect to the longitudinal coordinate ``x`` (m).
+
+Fast evaluation
+---------------
+One period of ``r``, ``r'`` and ``r''`` is built on a uniform grid of
+``n_grid`` points (default ``2**18``, spacing about 6.8 mm, about 74 points per
+shortest 0.5 m wavelength) with :func:`numpy.fft.irfft`, then evaluated at any
+real ``x`` (negative included) by periodic wrapping and linear interpolation
+(:meth:`Profile.evaluate`).  :func:`generate_profile` is memoised and returns
+read-only arrays; a cached profile needs about 8 MB per entry (up to 16 entries).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from functools import lru_cache
+
+import numpy as np
+from scipy import integrate
+
+from ..validate import ConfigError, Node
+from . import Profile, readonly
+
+KEYS = ("irregularity_class", "seed", "omega_l", "omega_u", "n_harmonics")
+
+#: Irregularity classes (thesis Table A-1): ``A_v`` in m^2 rad/m, ``Omega_r`` and
+#: ``Omega_c`` in rad/m.
+CLASSES: dict[int, dict] = {
+    4: {"A_v": 2.39e-5, "Omega_r": 2.06e-2, "Omega_c": 0.825},
+    5: {"A_v": 9.35e-6, "Omega_r": 2.06e-2, "Omega_c": 0.825},
+    6: {"A_v": 1.50e-6, "Omega_r": 2.06e-2, "Omega_c": 0.825},
+}
+
+#: Default band lower limit (rad/m), wavelength 300 m.
+OMEGA_L: float = 0.0209
+#: Default band upper limit (rad/m), wavelength 0.5 m.
+OMEGA_U: float = 12.5664
+#: Default number of harmonics.
+N_HARMONICS: int = 3540
+#: Default number of grid points over one period.
+N_GRID: int = 2**18
+
+_CACHE_SIZE = 16
+
+
+# ----------------------------------------------------------------------------
+# validation helpers
+# ----------------------------------------------------------------------------
+def _check_class(track_class) -> int:
+    """Return ``track_class`` as an int, or raise ValueError."""
+    allowed = ", ".join(str(c) for c in sorted(CLASSES))
+    value = None
+    if not isinstance(track_class, bool):
+        try:
+            value = operator.index(track_class)
+        except TypeError:
+            if isinstance(track_class, (float, np.floating)) and float(track_class).is_integer():
+                value = int(track_class)
+    if value not in CLASSES:
+        raise ValueError(f"track.irregularity_class = {track_class!r}: must be one of {allowed}")
+    return value
+
+
+def _check_band(omega_l, omega_u) -> tuple[float, float]:
+    try:
+        lo = float(omega_l)
+    except (TypeError, ValueError):
+        lo = math.nan
+    if not (math.isfinite(lo) and lo > 0.0):
+        raise ValueError(f"track.omega_l = {omega_l!r}: must be a finite number > 0 (rad/m)")
+    try:
+        hi = float(omega_u)
+    except (TypeError, ValueError):
+        hi = math.nan
+    if not (math.isfinite(hi) and hi > lo):
+        raise ValueError(
+            f"track.omega_u = {omega_u!r}: must be a finite number > track.omega_l = {lo!r} (rad/m)"
+        )
+    return lo, hi
+
+
+def _check_int(value, name: str, minimum: int, extra: str = "") -> int:
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        out = operator.index(value)
+    except TypeError:
+        out = None
+    if out is None or out < minimum:
+        raise ValueError(f"{name} = {value!r}: must be an integer >= {minimum}{extra}")
+    return out
+
+
+# ----------------------------------------------------------------------------
+# PSD
+# ----------------------------------------------------------------------------
+def psd(omega: np.ndarray, track_class: int) -> np.ndarray:
+    """One-sided irregularity PSD (thesis Eq. A.1).
+
+    Parameters
+    ----------
+    omega : array_like
+        Spatial angular frequency (rad/m).
+    track_class : int
+        Irregularity class, one of ``CLASSES`` (4, 5, 6).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``S(omega)`` in m^2/(rad/m), same shape as ``omega``.
+
+    Raises
+    ------
+    ValueError
+        If ``track_class`` is not a known class.
+    """
+    p = CLASSES[_check_class(track_class)]
+    om2 = np.square(np.asarray(omega, dtype=float))
+    oc2 = p["Omega_c"] ** 2
+    return p["A_v"] * oc2 / ((om2 + p["Omega_r"] ** 2) * (om2 + oc2))
+
+
+def psd_integral(omega: np.ndarray, track_class: int) -> np.ndarray:
+    """Antiderivative ``int_0^omega S dOmega`` in closed form (partial fractions), m^2."""
+    p = CLASSES[_check_class(track_class)]
+    wr, wc = p["Omega_r"], p["Omega_c"]
+    om = np.asarray(omega, dtype=float)
+    return p["A_v"] * wc**2 / (wc**2 - wr**2) * (np.arctan(om / wr) / wr - np.arctan(om / wc) / wc)
+
+
+def band_variance(track_class: int, omega_l: float = OMEGA_L, omega_u: float = OMEGA_U) -> float:
+    """Variance ``int_{omega_l}^{omega_u} S(Omega) dOmega`` (m^2) by ``scipy.integrate.quad``.
+
+    Parameters
+    ----------
+    track_class : int
+        Irregularity class (4, 5, 6).
+    omega_l, omega_u : float
+        Band limits (rad/m), ``0 < omega_l < omega_u``.
+
+    Returns
+    -------
+    float
+        Band variance of the one-sided PSD in m^2.
+    """
+    cls = _check_class(track_class)
+    lo, hi = _check_band(omega_l, omega_u)
+    p = CLASSES[cls]
+    # break points at the two corner frequencies help quad with the sharp low-frequency peak
+    pts = [w for w in (p["Omega_r"], p["Omega_c"]) if lo < w < hi]
+    val, _ = integrate.quad(
+        lambda w: float(psd(w, cls)), lo, hi, points=pts or None, limit=200, epsabs=0.0, epsrel=1e-12
+    )
+    return float(val)
+
+
+# ----------------------------------------------------------------------------
+# Profile
+# ----------------------------------------------------------------------------
+_EDGE_TOL = 1e-9  # absorb floating-point rounding when a band edge is an exact multiple
+
+
+def _n_max(omega_l: float, omega_u: float, n_harmonics: int) -> int:
+    return math.floor(omega_u / ((omega_u - omega_l) / n_harmonics) + _EDGE_TOL)
+
+
+def _harmonic_indices(omega_l: float, omega_u: float, n_harmonics: int) -> tuple[float, np.ndarray]:
+    d_omega = (omega_u - omega_l) / n_harmonics
+    n_lo = max(1, math.ceil(omega_l / d_omega - _EDGE_TOL))
+    return d_omega, np.arange(n_lo, _n_max(omega_l, omega_u, n_harmonics) + 1)
+
+
+def generate_profile(
+    track_class: int,
+    seed: int,
+    omega_l: float = OMEGA_L,
+    omega_u: float = OMEGA_U,
+    n_harmonics: int = N_HARMONICS,
+    n_grid: int = N_GRID,
+) -> Profile:
+    """Random irregularity profile of a class by the spectral representation.
+
+    Memoised: identical arguments return the same (read-only) :class:`Profile`.
+
+    Parameters
+    ----------
+    track_class : int
+        Irregularity class (4, 5, 6).
+    seed : int
+        Non-negative seed for ``numpy.random.default_rng`` (phases).
+    omega_l, omega_u : float
+        Band limits (rad/m), ``0 < omega_l < omega_u``.
+    n_harmonics : int
+        ``N`` in ``dOmega = (omega_u - omega_l) / N``; ``>= 1``.
+    n_grid : int
+        Grid points over one period; must exceed ``2 * n_max`` (the highest
+        harmonic index) so that all harmonics lie below the Nyquist index.
+
+    Returns
+    -------
+    Profile
+        Periodic profile with period ``2 pi / dOmega``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown class or out-of-range parameters (message names the key).
+    """
+    cls = _check_class(track_class)
+    seed_i = _check_int(seed, "track.seed", 0)
+    lo, hi = _check_band(omega_l, omega_u)
+    nh = _check_int(n_harmonics, "track.n_harmonics", 1)
+    ng = _check_int(n_grid, "track.n_grid", 2)
+    n_max = _n_max(lo, hi, nh)
+    if ng <= 2 * n_max:
+        raise ValueError(
+            f"track.n_grid = {n_grid!r}: must be an integer > 2 * n_max = {2 * n_max} "
+            "(highest harmonic index below Nyquist)"
+        )
+    return _generate_cached(cls, seed_i, lo, hi, nh, ng)
+
+
+@lru_cache(maxsize=_CACHE_SIZE)
+def _generate_cached(
+    track_class: int, seed: int, omega_l: float, omega_u: float, n_harmonics: int, n_grid: int
+) -> Profile:
+    d_omega, n = _harmonic_indices(omega_l, omega_u, n_harmonics)
+    period = 2.0 * math.pi / d_omega
+    omegas = n * d_omega
+    # each harmonic carries the exact PSD integral over its cell, clipped to the band, so the
+    # profile variance equals the band integral (no Riemann or band-edge error)
+    edges_lo = np.maximum(omegas - 0.5 * d_omega, omega_l)
+    edges_hi = np.minimum(omegas + 0.5 * d_omega, omega_u)
+    cell = psd_integral(edges_hi, track_class) - psd_integral(edges_lo, track_class)
+    amplitudes = np.sqrt(2.0 * cell)
+    phases = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, size=n.size)
+
+    # irfft(c, M)[k] = (1/M) * (c_0 + 2 Re sum_{0<n<M/2} c_n exp(2 pi i n k / M)),
+    # and Omega_n x_k = 2 pi n k / M, so c_n = (M/2) A_n exp(i phi_n) gives r(x_k).
+    c = np.zeros(n_grid // 2 + 1, dtype=complex)
+    c[n] = 0.5 * n_grid * amplitudes * np.exp(1j * phases)
+    om = np.arange(c.size) * d_omega
+    r = np.fft.irfft(c, n_grid)
+    dr = np.fft.irfft(c * (1j * om), n_grid)
+    ddr = np.fft.irfft(c * (-(om**2)), n_grid)
+    x_grid = np.arange(n_grid) * (period / n_grid)
+
+    readonly(x_grid, r, dr, ddr, omegas, amplitudes, phases)
+    return Profile(
+        x_grid=x_grid,
+        r=r,
+        dr=dr,
+        ddr=ddr,
+        period=period,
+        track_class=track_class,
+        seed=seed,
+        omegas=omegas,
+        amplitudes=amplitudes,
+        phases=phases,
+    )
+
+
+def profile_direct(
+    x: np.ndarray, omegas: np.ndarray, amplitudes: np.ndarray, phases: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Direct (slow) cosine sum ``r(x) = sum A_n cos(Omega_n x + phi_n)`` and derivatives.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions (m).
+    omegas, amplitudes, phases : array_like
+        Harmonics (rad/m), amplitudes (m), phases (rad), equal 1-D length.
+
+    Returns
+    -------
+    r, dr, ddr : numpy.ndarray
+        ``r``, ``r'``, ``r''`` at ``x``, each with the shape of ``x``.
+    """
+    x = np.asarray(x, dtype=float)
+    om = np.asarray(omegas, dtype=float).ravel()
+    amp = np.asarray(amplitudes, dtype=float).ravel()
+    ph = np.asarray(phases, dtype=float).ravel()
+    if not (om.shape == amp.shape == ph.shape):
+        raise ValueError("profile_direct: omegas, amplitudes, phases must have equal length")
+    xf = x.ravel()
+    r = np.empty(xf.size)
+    dr = np.empty(xf.size)
+    ddr = np.empty(xf.size)
+    chunk = max(1, 2**22 // max(1, om.size))  # bound the (chunk x n_harmonics) temporaries
+    for s in range(0, xf.size, chunk):
+        arg = np.outer(xf[s : s + chunk], om) + ph
+        cos, sin = np.cos(arg), np.sin(arg)
+        r[s : s + chunk] = cos @ amp
+        dr[s : s + chunk] = -(sin @ (amp * om))
+        ddr[s : s + chunk] = -(cos @ (amp * om**2))
+    return r.reshape(x.shape), dr.reshape(x.shape), ddr.reshape(x.shape)
+
+
+def build(node: Node) -> Profile:
+    cls = node.get("irregularity_class")
+    if cls not in CLASSES or isinstance(cls, bool) or (isinstance(cls, float) and not cls.is_integer()):
+        raise ConfigError(f"{node.key('irregularity_class')} = {cls!r}: must be one of "
+                          f"{', '.join(str(c) for c in CLASSES)}")
+    try:
+        return generate_profile(
+            int(cls), node.integer("seed", ge=0, default=0), node.number("omega_l", gt=0, default=OMEGA_L),
+            node.number("omega_u", gt=0, default=OMEGA_U), node.integer("n_harmonics", ge=1, default=N_HARMONICS))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None

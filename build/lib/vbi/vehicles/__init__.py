@@ -1,0 +1,133 @@
+"""Vehicle models: each reduces to mass, damping and stiffness matrices, contact DOFs and axle
+offsets (:class:`Vehicle`).  One module per vehicle type (``vehicle.type``), found by name
+(:data:`VEHICLES`); a module defines ``KEYS`` (its configuration keys) and ``build(node)``.
+
+Conventions (package-wide, see the README): vertical displacements are positive *downward*;
+a pitch rotation ``theta`` is positive when the front goes down, so a point a distance ``s``
+ahead of a body's centre moves ``u + s * theta``.  Axle offsets are distances *behind* the
+first (leading) axle.  Matrices are assembled from springs and dampers (``K = sum k a a^T``
+with ``a`` the elongation row of each spring), so they are symmetric by construction.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..registry import Registry
+from ..validate import ConfigError, Node, check_number
+
+GRAVITY = 9.81  # m/s^2, as in the thesis
+VEHICLES = Registry("vehicle type", "vehicle", __name__, ("build",))
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A linear vehicle model.
+
+    Attributes
+    ----------
+    M, C, K : (n, n) matrices in the vehicle DOFs (upper-part DOFs first, contact DOFs last)
+    dof_names, dof_units : names and units ("m" or "rad") of the DOFs
+    contact_dofs : indices of the DOFs in contact with the running surface, one per wheel
+    axle_offsets : distance of each wheel behind the leading wheel [m]
+    gravity : (n,) static external load vector (weight) [N or N m]
+    body_dof : DOF whose acceleration is reported as the body acceleration (None: no body)
+    primary_stiffness, primary_damping : total stiffness / damping of the suspension that connects
+        the wheels to the upper part (for the dimensionless groups of thesis Table 3-1)
+    forces : for a moving force model (no DOFs), the constant force of each wheel [N]
+    load_spacings : the repeated distances between loads, as (symbol, distance [m]) pairs, for
+        the resonance speeds ``v = f1 D / i`` of reports
+    report_dofs : names of the DOFs whose histories a report shows (car body, a bogie)
+    """
+
+    name: str
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    dof_names: tuple[str, ...]
+    dof_units: tuple[str, ...]
+    contact_dofs: np.ndarray
+    axle_offsets: np.ndarray
+    gravity: np.ndarray
+    body_dof: int | None
+    primary_stiffness: float = 0.0
+    primary_damping: float = 0.0
+    forces: np.ndarray | None = field(default=None)
+    load_spacings: tuple[tuple[str, float], ...] = ()
+    report_dofs: tuple[str, ...] = ()
+
+    @property
+    def n_dofs(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def n_wheels(self) -> int:
+        return self.axle_offsets.size
+
+    @property
+    def total_mass(self) -> float:
+        if self.forces is not None:
+            return float(np.sum(self.forces) / GRAVITY)
+        return float(np.sum(self.gravity) / GRAVITY)
+
+    @property
+    def wheel_mass(self) -> np.ndarray:
+        w = self.contact_dofs
+        return np.diag(self.M)[w] if self.n_dofs else np.zeros(self.n_wheels)
+
+    @property
+    def upper_dofs(self) -> np.ndarray:
+        return np.setdiff1d(np.arange(self.n_dofs), self.contact_dofs)
+
+    def static_state(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Static equilibrium with the wheels held at heights ``r`` (rigid ground + profile).
+
+        Returns
+        -------
+        u : (n,) static displacements
+        lam : (n_wheels,) contact forces (positive in compression) [N]
+        """
+        if self.forces is not None:
+            return np.zeros(0), self.forces.astype(float).copy()
+        up, w = self.upper_dofs, self.contact_dofs
+        u = np.zeros(self.n_dofs)
+        u[w] = r
+        if up.size:
+            u[up] = np.linalg.solve(self.K[np.ix_(up, up)], self.gravity[up] - self.K[np.ix_(up, w)] @ r)
+        lam = self.gravity[w] - self.K[w] @ u
+        return u, lam
+
+
+def assemble(n: int, springs: list[tuple[float, dict[int, float]]]) -> np.ndarray:
+    """Sum ``k a a^T`` over springs given as (k, {dof: coefficient of the elongation})."""
+    K = np.zeros((n, n))
+    for k, coef in springs:
+        a = np.zeros(n)
+        for i, c in coef.items():
+            a[i] += c
+        K += k * np.outer(a, a)
+    return K
+
+
+def default_spacings(offsets: np.ndarray) -> tuple[tuple[str, float], ...]:
+    """First-to-last axle distance as the load spacing of a vehicle with several axles."""
+    return (("D", float(np.max(offsets))),) if offsets.size > 1 else ()
+
+
+def axle_offsets(node: Node, k: str = "axle_offsets") -> list[float]:
+    """Checked axle offsets: a non-empty, non-decreasing list starting at 0 [m]."""
+    offs = node.get(k)
+    if not isinstance(offs, list) or not offs:
+        raise ConfigError(f"{node.key(k)} = {offs!r}: must be a non-empty list of distances >= 0 [m]")
+    vals = [check_number(f"{node.key(k)}[{i}]", x, ge=0) for i, x in enumerate(offs)]
+    if vals[0] != 0 or any(b < a for a, b in zip(vals, vals[1:])):
+        raise ConfigError(f"{node.key(k)} = {offs!r}: must start at 0 and not decrease "
+                          "(distances behind the leading axle)")
+    return vals
+
+
+def build_vehicle(cfg: dict) -> Vehicle:
+    """The validated vehicle of a plain run configuration (``cfg["vehicle"]``)."""
+    node = Node(cfg.get("vehicle"), "vehicle")
+    return VEHICLES.select(node).build(node)

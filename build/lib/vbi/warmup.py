@@ -1,0 +1,45 @@
+"""Compile every solver's numba kernels once, ahead of the first run: ``python -m vbi.warmup``.
+
+numba caches compiled kernels on disk (``__pycache__`` beside the modules), so after this every
+process of this installation starts with compiled solvers.  ``make`` runs it after installing;
+without it, the first run of each solver compiles that solver and says so.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+log = logging.getLogger("vbi")
+# a short run of every solver on a small bridge compiles the same kernel signatures as any run
+WARMUP_RUN = ["vehicle=rail_car_10dof", "bridge.spans=[10.0]", "speed_kmh=300", "solver.free_vibration_s=0.05"]
+WARMUPS = {"lagrange": [], "coupled": [], "embs": [], "moving_load": ["vehicle=moving_force"]}
+
+
+def is_cached(dispatcher) -> bool:
+    """Whether numba's on-disk cache holds an index for a compiled kernel (any signature)."""
+    try:
+        func = dispatcher.py_func
+        stem = Path(func.__code__.co_filename).stem
+        return any(Path(dispatcher.stats.cache_path).glob(f"{stem}.{func.__qualname__}-*.nbi"))
+    except Exception:  # noqa: BLE001 - only decides whether a notice is printed
+        return True
+
+
+def main() -> None:
+    import vbi
+    from vbi.solvers import SOLVERS
+
+    t_all = time.perf_counter()
+    for name, extra in WARMUPS.items():
+        kernels = getattr(SOLVERS.get(name), "KERNELS", ())
+        state = "cached" if kernels and all(map(is_cached, kernels)) else "compiling"
+        print(f"vbi.warmup: {name} solver kernels: {state} ...", end="", flush=True)
+        t = time.perf_counter()
+        vbi.simulate(vbi.compose([*WARMUP_RUN, f"solver={name}", *extra]))
+        print(f" {time.perf_counter() - t:.1f} s", flush=True)
+    print(f"vbi.warmup: every solver is compiled ({time.perf_counter() - t_all:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
