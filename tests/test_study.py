@@ -117,10 +117,10 @@ def test_bad_study_input_names_the_key(override, message):
 
 
 def test_scheduler_address_from_dask_convention(monkeypatch):
-    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://10.0.0.7:8786")
-    assert load_study(compose_study("sobol_rail_car")).scheduler == "tcp://10.0.0.7:8786"
-    spec = load_study(compose_study("sobol_rail_car", ["study.scheduler=tcp://10.0.0.8:8786"]))
-    assert spec.scheduler == "tcp://10.0.0.8:8786"
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://127.0.0.1:18786")
+    assert load_study(compose_study("sobol_rail_car")).scheduler == "tcp://127.0.0.1:18786"
+    spec = load_study(compose_study("sobol_rail_car", ["study.scheduler=tcp://127.0.0.1:18787"]))
+    assert spec.scheduler == "tcp://127.0.0.1:18787"
 
 
 def test_unreachable_scheduler_stops_before_writing(tmp_path):

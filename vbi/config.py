@@ -134,17 +134,22 @@ def _unknown_key_message(exc: Exception, config_name: str, overrides: list[str])
     full_key = str(cause.full_key)
     parent, _, last = full_key.rpartition(".")
     schema = getattr(cause, "object_type", None)
+    what = parent or "a run configuration"
     if dataclasses.is_dataclass(schema):          # a typed node: its fields are the valid keys
         allowed = [f.name for f in dataclasses.fields(schema)]
     else:
         try:
             parsed = OverridesParser.create().parse_overrides(overrides)
             rest = [o.input_line for o in parsed if o.key_or_group != full_key]
-            allowed = _allowed_keys(plain_config(_compose(config_name, rest, False)), parent)
+            cfg = plain_config(_compose(config_name, rest, False))
         except Exception:  # noqa: BLE001 - no better message than Hydra's own
             return None
+        allowed = _allowed_keys(cfg, parent)
+        if parent in GROUPS:
+            reg = GROUPS[parent]
+            what = f"{reg.kind} {(cfg.get(parent) or {}).get(reg.type_key) or reg.default}"
     try:
-        check_keys({last: None}, allowed, parent, parent or "a run configuration")
+        check_keys({last: None}, allowed, parent, what)
     except ConfigError as err:
         return str(err)
     return None

@@ -1,4 +1,4 @@
-"""Engineering checks of results against the railway standards (``shared/docs/references.md``).
+"""Engineering checks of results against the railway standards (``docs/references.md``).
 
 - Deck vertical acceleration (EN 1990 A2.4.4.2.1), evaluated with the modes up to the EN cut-off
   (the ``peak_midspan_acceleration`` output): 3.5 m/s^2 on ballasted track, 5 m/s^2 with direct

@@ -1,5 +1,5 @@
 # @package _global_
-# Sobol sensitivity of the 10-DOF rail car crossing the 25 m thesis bridge (design card study):
+# Sobol sensitivity of the 10-DOF rail car crossing the 25 m thesis bridge (the flagship study, `make demo`):
 # which of speed, car-body mass, suspension stiffness and damping, bridge damping and track
 # quality drive the deck and car-body responses?  Run: vbi-study study=sobol_rail_car
 defaults:

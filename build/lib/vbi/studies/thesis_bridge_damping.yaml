@@ -19,4 +19,4 @@ study:
     vibration after the car leaves and on the deck acceleration (peak 0.591, 0.521, 0.460 m/s²);
     the peak displacement changes by less than 0.5 % (8.88 to 8.92 mm: at this speed, far from
     resonance, the response is quasi-static and damping only shifts its small dynamic part). Our 10-DOF matrices are derived from the springs and dampers (the printed
-    ones have sign errors, seed-errata).
+    ones have sign errors, see docs/thesis-departures.md).

@@ -13,6 +13,6 @@ study:
   notes: |
     As in the thesis, the irregularities leave the bridge displacement almost unchanged and raise
     the car-body response. The thesis quotes amplitudes of O(1e-3 mm); the Appendix A PSD with
-    the Table A-1 coefficients gives millimetre amplitudes (seed-errata), which is what we generate:
+    the Table A-1 coefficients gives millimetre amplitudes (see docs/thesis-departures.md), which is what we generate:
     each harmonic carries the exact PSD integral of its frequency cell, so the profile variance is
     the band integral. One fixed seeded profile per class makes the study deterministic.

@@ -17,4 +17,4 @@ study:
     displacements (gap about 1e-17 m) and agrees with the fully coupled reference to 0.02 %,
     while EMBS, an approximation of the interaction, is 0.4 % low in peak displacement for this
     case; the moving load ignores the vehicle's inertia. The drift in the thesis is that of a
-    velocity-level constraint (seed-errata), not of the method.
+    velocity-level constraint (see docs/thesis-departures.md), not of the method.

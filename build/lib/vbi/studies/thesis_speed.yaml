@@ -21,5 +21,5 @@ study:
     Our bridge response follows the closed-form moving-force series (DAF within 0.3 %, see the
     README); the thesis's own midspan value at 100 km/h (2.05 mm with Lagrange, 2.07 mm with EMBS,
     read when the load is at midspan) is below the 2.206 mm static deflection, which a converged
-    solution cannot give (seed-errata). Car-body displacements here include the static sag of the
+    solution cannot give (see docs/thesis-departures.md). Car-body displacements here include the static sag of the
     suspension (positive downward), so their ratios differ from ratios of dynamic parts.
