@@ -72,6 +72,7 @@ class StudySchema:
     sensitivity: bool = True              # sensitivity.nc at the end (sobol, morris)
     report: bool = True                   # vbi-study builds the report at its end (vbi-report)
     notes: str = ""                       # text for the report (e.g. comparison with the thesis)
+    verify: bool = False                  # only check the store of the run dir, compute nothing
 
 
 @dataclass
@@ -175,6 +176,7 @@ class StudySpec:
     report: bool = True
     notes: str = ""
     long_names: dict = field(default_factory=dict)   # factor name -> long name
+    verify: bool = False
 
     @property
     def n_samples(self) -> int:
@@ -288,7 +290,8 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         base=base, batch_size=int(batch), workers=workers, scheduler=scheduler,
         connect_timeout=float(st.get("connect_timeout", 10.0)), write_from=write_from,
         progress=bool(st.get("progress", True)), sensitivity=bool(st.get("sensitivity", True)),
-        report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names)
+        report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names,
+        verify=bool(st.get("verify", False)))
 
 
 RESERVED = ("sample", "time", "wheel", "dof", "dof_units", "parameter", "status", "error", "design_matrix")
