@@ -30,6 +30,7 @@ study:
   n: {n}
   seed: 3
   model: python:study_models:ishigami
+  allow_python_model: true
   outputs: [y]
   factors:
     x1: {{key: x1, range: [-3.141592653589793, 3.141592653589793]}}
@@ -44,6 +45,7 @@ study:
   seed: 1
   batch_size: 8
   model: python:study_models:flaky
+  allow_python_model: true
   outputs: [y]
   factors:
     x: {key: x, range: [0.0, 1.0]}

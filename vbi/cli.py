@@ -8,8 +8,6 @@ unstable state) also exits 2 and removes what Hydra wrote into a run dir that ho
 from __future__ import annotations
 
 import logging
-import os
-import shutil
 import sys
 from pathlib import Path
 from typing import Callable
@@ -19,6 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from .config import CONF_PATH, compose
+from .rundir import LOCK, Busy, check_free, exclusive, replace, temporary, write_hydra_dir
 from .validate import ConfigError
 
 USER_ERRORS = (ConfigError, FloatingPointError)
@@ -86,6 +85,9 @@ def job_overrides(argv: list[str]) -> list[list[str]] | None:
 
 def _check_first(prog: str, check: Callable[[list[str]], None], argv: list[str]) -> None:
     try:
+        for a in argv:
+            if a.startswith("hydra.run.dir=") and "-m" not in argv and "--multirun" not in argv:
+                check_free(a.split("=", 1)[1])
         jobs = job_overrides(argv)
         for job in jobs or ():
             check(job)
@@ -99,12 +101,13 @@ def _exit(prog: str, exc: BaseException) -> None:
 
 
 def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) -> None:
-    """Exit 2; a run dir without a result keeps nothing of this attempt (Hydra's ``.hydra/``
-    and the log)."""
-    if not (run_dir / result).exists():
-        shutil.rmtree(run_dir / ".hydra", ignore_errors=True)
+    """Exit 2.  A run dir without a result keeps nothing of this attempt (the log Hydra opened,
+    the lock file); a busy run dir is not touched at all; ``.hydra/`` is only ever written
+    after a success, so an earlier run's record stays as it was."""
+    if not isinstance(exc, Busy) and not (run_dir / result).exists():
         logging.shutdown()
-        (run_dir / f"{prog}.log").unlink(missing_ok=True)
+        for name in (f"{prog}.log", LOCK):
+            (run_dir / name).unlink(missing_ok=True)
         try:
             run_dir.rmdir()   # only if now empty
         except OSError:
@@ -124,14 +127,16 @@ def _run(cfg: DictConfig) -> None:
     from .simulate import simulate
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
+    out = run_dir / "result.nc"
     try:
-        ds = simulate(cfg)
+        with exclusive(run_dir, "vbi-run"):
+            ds = simulate(cfg)
+            tmp = temporary(out)
+            ds.to_netcdf(tmp, engine="h5netcdf")
+            replace(tmp, out)
+            write_hydra_dir(run_dir, cfg)
     except USER_ERRORS as exc:
         _fail_in_run_dir("vbi-run", exc, run_dir, "result.nc")
-    out = run_dir / "result.nc"
-    tmp = out.with_name(f".result.nc.{os.getpid()}.tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, out)
     log.info("%s\n  result: %s", summary_table(ds), out)
 
 
@@ -145,13 +150,20 @@ def run() -> None:
 def _check_study(overrides: list[str]) -> None:
     from .study import compose_study, load_study
 
-    names = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "study"]
-    if not names:
+    def value(key):
+        vals = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == key]
+        return vals[-1] if vals else None
+
+    rest = [o for o in overrides if o.split("=", 1)[0] not in ("study", "study.file")]
+    if value("study.file"):
+        load_study(compose_study("", rest, file=value("study.file")))
+        return
+    if not value("study"):
         from .study.spec import shipped_studies
 
-        raise ConfigError(f"study: name the study to run, e.g. vbi-study study=sobol_rail_car; shipped studies: "
-                          f"{', '.join(shipped_studies())}")
-    load_study(compose_study(names[-1], [o for o in overrides if o.split("=", 1)[0] != "study"]))
+        raise ConfigError(f"study: name the study to run, e.g. vbi-study study=sobol_rail_car (or a file: "
+                          f"study.file=path/to/study.yaml); shipped studies: {', '.join(shipped_studies())}")
+    load_study(compose_study(value("study"), rest))
 
 
 @hydra.main(config_path=CONF_PATH, config_name="study", version_base="1.3")
@@ -162,34 +174,40 @@ def _study(cfg: DictConfig) -> None:
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
-        spec = load_study(cfg)
-        ds = run_study(spec, run_dir)
+        with exclusive(run_dir, "vbi-study"):
+            spec = load_study(cfg)
+            ds = run_study(spec, run_dir)
+            status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
+            lines = [f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
+                     f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)",
+                     f"  store: {run_dir / STORE}   (vbi.open_study({str(run_dir)!r}))"]
+            if (run_dir / SENSITIVITY).exists():
+                lines.append(f"  sensitivity: {run_dir / SENSITIVITY}")
+            if spec.report:
+                from .report import build_report
+
+                lines.append(f"  report: {build_report(run_dir)}")
+            write_hydra_dir(run_dir, cfg)
     except USER_ERRORS as exc:
         _fail_in_run_dir("vbi-study", exc, run_dir, STORE)
     except KeyboardInterrupt:
         print(f"vbi-study: interrupted; finished batches are kept in {run_dir}: run the same command "
               "again to resume", file=sys.stderr)
         sys.exit(130)
-    status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
-    lines = [f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
-             f"{int((status == -1).sum())} failed ({spec.design} design, {len(spec.factors)} factors)",
-             f"  store: {run_dir / STORE}   (vbi.open_study({str(run_dir)!r}))"]
-    if (run_dir / SENSITIVITY).exists():
-        lines.append(f"  sensitivity: {run_dir / SENSITIVITY}")
-    if spec.report:
-        from .report import build_report
-
-        lines.append(f"  report: {build_report(run_dir)}")
     log.info("\n".join(lines))
 
 
 def study() -> None:
     """``vbi-study study=<name>``: run or resume a parametric study in the Hydra run dir."""
     from .study import register_studies
+    from .study.spec import file_study
 
     _check_first("vbi-study", _check_study, sys.argv[1:])
     try:
-        register_studies(requested_studies(sys.argv[1:]))
+        files = dict(file_study(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("study.file="))
+        if files and not any(a.startswith("study=") for a in sys.argv[1:]):
+            sys.argv.append(f"study={next(iter(files))}")     # the file's study is the group choice
+        register_studies(requested_studies(sys.argv[1:]), files)
     except ConfigError as exc:
         _exit("vbi-study", exc)
     _study()
@@ -215,7 +233,8 @@ def report(argv: list[str] | None = None) -> None:
     from .report import build_report
 
     try:
-        out = build_report(args.run_dir, args.out)
+        with exclusive(args.out or args.run_dir, "vbi-report"):
+            out = build_report(args.run_dir, args.out)
     except (FileNotFoundError, ConfigError) as exc:
         _exit("vbi-report", exc)
     print(f"vbi-report: {out}")

@@ -148,6 +148,8 @@ def _unknown_key_message(exc: Exception, config_name: str, overrides: list[str])
         if parent in GROUPS:
             reg = GROUPS[parent]
             what = f"{reg.kind} {(cfg.get(parent) or {}).get(reg.type_key) or reg.default}"
+    if last in allowed:
+        return f"{full_key}: a valid key that the preset does not set; add it with +{full_key}=<value>"
     try:
         check_keys({last: None}, allowed, parent, what)
     except ConfigError as err:

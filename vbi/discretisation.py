@@ -27,6 +27,7 @@ MODAL_FACTOR = 3.0           # auto modal reduction keeps modes up to MODAL_FACT
 ELEMENTS_PER_HALF_WAVE = 4   # of the highest retained mode
 MIN_ELEMENTS_PER_SPAN = 10
 MIN_AUTO_MODES = 3
+MEMORY_BUDGET_GB = 4.0       # default per-run budget (solver.memory_budget_gb)
 
 
 def highest_frequency(f_cut_en: float, f_vehicle: float, speed: float, omega_max: float) -> float:
@@ -69,3 +70,25 @@ def vehicle_max_frequency(veh) -> float:
         return 0.0
     w2 = sla.eigh(veh.K[np.ix_(up, up)], veh.M[np.ix_(up, up)], eigvals_only=True)
     return float(np.sqrt(max(w2.max(), 0.0)) / (2 * np.pi))
+
+
+def run_memory(n_steps: float, n_q: int, n_v: int, n_w: int) -> float:
+    """Bytes a run of ``n_steps`` needs, about: the per-step contact tables (17 numbers per
+    wheel), the solver's histories (3 per bridge and vehicle coordinate, 2 per wheel), the
+    moving-load tables (4 per wheel and coordinate) and the result histories, with a factor 2
+    for temporaries."""
+    per_step = 17 * n_w + 3 * (n_q + n_v) + 2 * n_w + 4 * n_w * n_q + 3 * n_q + 12
+    return 2.0 * 8.0 * (n_steps + 1) * per_step
+
+
+def check_run_size(duration: float, dt: float, n_q: int, n_v: int, n_w: int,
+                   budget_gb: float = MEMORY_BUDGET_GB) -> int:
+    """The number of time steps of a run, after checking that its memory fits the budget
+    [GiB]; ConfigError naming the keys that set the size otherwise."""
+    n_steps = duration / dt
+    need = run_memory(n_steps, n_q, n_v, n_w) / 2**30 if np.isfinite(n_steps) else np.inf
+    if not need <= budget_gb:
+        raise ConfigError(f"the run needs about {n_steps:.3g} time steps ({duration:.4g} s at dt = {dt:.3g} s) and "
+                          f"{need:.3g} GiB, more than solver.memory_budget_gb = {budget_gb:g}: raise speed_kmh, "
+                          "coarsen solver.dt, shorten solver.free_vibration_s, or raise solver.memory_budget_gb")
+    return int(math.ceil(n_steps - 1e-9))

@@ -41,6 +41,7 @@ class RunParts:
     coarse: BridgeModel          # coarse bridge model: f1 and the EN cut-off
     vehicle: Vehicle
     profile: Profile
+    memory_budget: float         # [GiB] solver.memory_budget_gb
 
 
 def plain(cfg: DictConfig | dict) -> dict:
@@ -74,7 +75,8 @@ def validate(cfg: DictConfig | dict) -> RunParts:
                           f"{0.25 * (0.5 + gamma) ** 2:.6g} for unconditional stability")
     parts = RunParts(speed, sol.get("name"), beta, gamma, sol.auto_number("dt", gt=0),
                      sol.auto_number("free_vibration_s", ge=0), build_bridge(cfg), build_vehicle(cfg),
-                     build_profile(cfg))
+                     build_profile(cfg),
+                     sol.number("memory_budget_gb", gt=0, default=discretisation.MEMORY_BUDGET_GB))
     if hasattr(solver, "check"):
         solver.check(parts)
     return parts
@@ -88,6 +90,8 @@ def build_system(cfg: DictConfig | dict) -> System:
                                              p.speed, p.profile.omega_max)
     bridge = build_bridge(cfg, f_max)
     dt = discretisation.time_step(f_max, p.dt)
+    duration = (bridge.length + float(np.max(p.vehicle.axle_offsets))) / p.speed + free_vibration(p)
+    discretisation.check_run_size(duration, dt, bridge.n_q, p.vehicle.n_dofs, p.vehicle.n_wheels, p.memory_budget)
     return assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma)
 
 

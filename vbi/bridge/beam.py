@@ -19,6 +19,7 @@ from ..validate import ConfigError, Node
 from . import BridgeModel, en1990_cutoff, rayleigh_pair
 
 SUPPORT_TYPES = ("pinned", "fixed", "free")
+MAX_ELEMENTS = 2000
 KEYS = ("spans", "E", "I", "mass_per_length", "supports", "damping_ratio", "n_elements", "modes", "output_x")
 
 
@@ -281,7 +282,9 @@ def spec(node: Node) -> BeamSpec:
     if not isinstance(sups, list) or len(sups) != n + 1 or any(s not in SUPPORT_TYPES for s in sups):
         raise ConfigError(f"{node.key('supports')} = {sup!r}: must be pinned, fixed or free, or a list of "
                           f"{n + 1} of them")
-    n_el = None if node.get("n_elements", "auto") == "auto" else node.integer("n_elements", ge=2)
+    # the beam is assembled and solved densely: 2000 elements a span (16 000 DOFs on 4 spans) is
+    # far past any mode a vehicle excites and keeps the eigen-analysis within seconds
+    n_el = None if node.get("n_elements", "auto") == "auto" else node.integer("n_elements", ge=2, le=MAX_ELEMENTS)
     modes = node.get("modes", "auto")
     if modes not in ("auto", "full"):
         if not (isinstance(modes, int) and not isinstance(modes, bool) and modes >= 1):

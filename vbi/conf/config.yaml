@@ -10,6 +10,7 @@ defaults:
 speed_kmh: 100.0          # vehicle speed [km/h]
 
 hydra:
+  output_subdir: null        # vbi writes .hydra/ itself, once the run has succeeded (vbi/rundir.py)
   job:
     name: vbi-run            # the log file is <run dir>/vbi-run.log
     chdir: false

@@ -12,6 +12,7 @@ defaults:
 speed_kmh: 100.0
 
 hydra:
+  output_subdir: null        # vbi writes .hydra/ itself, once the run has succeeded (vbi/rundir.py)
   run:
     dir: outputs/studies/${hydra:runtime.choices.study}
   sweep:

@@ -25,7 +25,7 @@ _COMPILED: set[str] = set()   # solvers that ran in this process: their kernels 
 
 # every solver integrates with Newmark-beta: these keys are the base preset conf/solver/newmark
 SOLVERS = Registry("solver", "solver", __name__, ("solve",), type_key="name",
-                   common=("name", "beta", "gamma", "dt", "free_vibration_s"))
+                   common=("name", "beta", "gamma", "dt", "free_vibration_s", "memory_budget_gb"))
 
 
 @dataclass

@@ -11,6 +11,7 @@ import copy
 import hashlib
 import importlib
 import json
+import logging
 import math
 import os
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from ..validate import ConfigError, get, has, parse_key, put, suggest
 from .design import DESIGNS, Factor, n_samples
 
 STUDIES_PACKAGE = "vbi.studies"
+log = logging.getLogger("vbi.study")
 GROUPS = PRESET_GROUPS
 DEFAULT_OUTPUTS = ["peak_midspan_displacement", "daf", "peak_midspan_acceleration", "peak_body_acceleration",
                    "peak_contact_force", "min_contact_force"]
@@ -73,6 +75,9 @@ class StudySchema:
     report: bool = True                   # vbi-study builds the report at its end (vbi-report)
     notes: str = ""                       # text for the report (e.g. comparison with the thesis)
     verify: bool = False                  # only check the store of the run dir, compute nothing
+    max_store_gb: float = 20.0            # refuse a study whose store would be larger [GiB]
+    allow_python_model: bool = False      # model: python:... runs that code: say so explicitly
+    file: Optional[str] = None            # a study file given by path (instead of study=<name>)
 
 
 @dataclass
@@ -104,27 +109,32 @@ def shipped_studies() -> list[str]:
 
 
 def study_file(name: str) -> Path:
-    """The file of study ``name`` (a name, not a path), first found in :func:`study_dirs`."""
+    """The file of study ``name`` (a name, not a path), first found in :func:`study_dirs`; a
+    file that shadows one of the same name further down the list is named in a warning."""
     if not isinstance(name, str) or not name or not name.replace("_", "a").replace("-", "a").isalnum():
         raise ConfigError(f"study = {name!r}: a study is named by its file name without .yaml (letters, digits, "
-                          f"_ and -); shipped studies: {', '.join(shipped_studies())}")
-    for d in study_dirs():
-        if (d / f"{name}.yaml").is_file():
-            return d / f"{name}.yaml"
+                          f"_ and -; a file by its path: study.file=...); shipped studies: "
+                          f"{', '.join(shipped_studies())}")
+    found = [d / f"{name}.yaml" for d in study_dirs() if (d / f"{name}.yaml").is_file()]
+    if len(found) > 1:
+        log.warning("study %s: using %s (it shadows %s)", name, found[0], ", ".join(map(str, found[1:])))
+    if found:
+        return found[0]
     raise ConfigError(f"study = {name!r}: no such study file in {', '.join(map(str, study_dirs()))}; "
                       f"available: {', '.join(shipped_studies())}")
 
 
-def register_studies(names: list[str]) -> list[Path]:
+def register_studies(names: list[str], files: dict[str, Path] | None = None) -> list[Path]:
     """Register the schema and the named studies in Hydra's ConfigStore; only these study files
-    are read, so a broken file elsewhere does not stop another study."""
+    are read, so a broken file elsewhere does not stop another study.  ``files`` maps names to
+    study files given by path (``study.file=...``)."""
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
     cs.store(name="vbi_study_schema", node=StudyAppSchema)
     paths = []
     for name in names:
-        path = study_file(name)
+        path = (files or {}).get(name) or study_file(name)
         try:
             node = OmegaConf.load(path)
         except Exception as exc:  # noqa: BLE001 - YAML and OmegaConf raise many kinds
@@ -139,9 +149,22 @@ def register_studies(names: list[str]) -> list[Path]:
     return paths
 
 
-def compose_study(name: str, overrides: list[str] | None = None) -> DictConfig:
-    """Compose ``vbi-study``'s configuration for study ``name`` in Python (as the CLI does)."""
-    register_studies([name])
+def file_study(path: str | Path) -> tuple[str, Path]:
+    """The name and path of a study file given by path (``study.file=...``)."""
+    p = Path(path).expanduser()
+    if p.suffix != ".yaml" or not p.is_file():
+        raise ConfigError(f"study.file = {str(path)!r}: must be an existing .yaml study file")
+    return p.stem, p.resolve()
+
+
+def compose_study(name: str, overrides: list[str] | None = None, file: str | Path | None = None) -> DictConfig:
+    """Compose ``vbi-study``'s configuration for study ``name`` in Python (as the CLI does), or
+    for the study file ``file`` (its name is the file's stem)."""
+    if file is not None:
+        name, path = file_study(file)
+        register_studies([name], {name: path})
+    else:
+        register_studies([name])
     cfg = hydra_compose("study", [f"study={name}", *(overrides or [])])
     plain = OmegaConf.to_container(cfg, resolve=True)
     plain.pop("hydra", None)
@@ -231,8 +254,14 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         raise _err("study.n", f"{n}: a Sobol design needs a power of 2 (e.g. {lo} or {2 * lo})")
     if design in ("morris", "lhs") and n < 2:
         raise _err("study.n", f"{n}: a {design} design needs n >= 2")
+    seed = st.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise _err("study.seed", f"{seed!r}: must be an integer >= 0")
     model = st.get("model", "vbi")
     if model != "vbi":
+        if not st.get("allow_python_model"):
+            raise _err("study.model", f"{model!r} imports and runs Python code from this study file; "
+                       "set study.allow_python_model=true if you trust it")
         python_model(model)   # import now: a typo fails before any work
     raw = st.get("factors") or {}
     if not raw:
@@ -247,6 +276,10 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
     factors, long_names = [], {}
     for name, fs in raw.items():
         f, long_name = _factor(name, fs, design, base, model)
+        same = [g.name for g in factors if g.key == f.key]
+        if same:
+            raise _err(f"study.factors.{name}.key", f"{f.key!r} is already the key of factor {same[0]}: two factors "
+                       "on one key would overwrite each other (one of them would have no effect)")
         factors.append(f)
         long_names[name] = long_name
     outputs = tuple(st.get("outputs") or ())
@@ -266,10 +299,13 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
     hdt = st.get("history_dt", 0.002)
     if histories and not (isinstance(hdt, (int, float)) and hdt > 0):
         raise _err("study.history_dt", f"{hdt!r}: must be a time step > 0 [s]")
+    t_max = 0.0
     if model == "vbi":
         for f in factors:
-            _check_factor_values(f, base)
+            t_max = max(t_max, _check_factor_values(f, base))
     spec_n = n_samples(design, factors, n, bool(st.get("second_order")))
+    _check_store_size(spec_n, len(factors), outputs, histories, float(hdt), t_max, base,
+                      float(st.get("max_store_gb", 20.0)))
     batch = st.get("batch_size")
     if batch is None:
         batch = auto_batch_size(spec_n)
@@ -326,8 +362,10 @@ def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[F
         levels = [_freeze(v) for v in fs["levels"]]
         if not levels:
             raise _err(f"{pre}.levels", "empty: give at least one level")
-        if len(set(map(repr, levels))) != len(levels):
-            raise _err(f"{pre}.levels", f"{levels}: levels must be distinct")
+        seen = [json.dumps(_thaw(v), sort_keys=True) for v in map(_as_float, levels)]
+        dup = sorted({fs["levels"][i] for i, k in enumerate(seen) if seen.count(k) > 1}, key=str)
+        if dup:
+            raise _err(f"{pre}.levels", f"{list(fs['levels'])}: levels must be distinct ({dup} given twice)")
         if group:
             allowed = available_presets()[key]
             bad = [lv for lv in levels if lv not in allowed]
@@ -347,6 +385,9 @@ def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[F
             hint = f" (scale one element, e.g. {key}[0])" if isinstance(bv, list) else ""
             raise _err(f"{pre}.scale", f"the base value of {key} ({bv!r}) is not a number{hint}; "
                        "use range or levels")
+        if bv == 0:
+            raise _err(f"{pre}.scale", f"the base value of {key} is 0, so every multiple of it is 0 (a constant "
+                       "factor); use range")
     if design == "grid" and not (isinstance(n_levels, int) and n_levels >= 2):
         raise _err(f"{pre}.n_levels", f"{n_levels!r}: a grid design needs n_levels >= 2 for a {kind} factor "
                    "(or give levels)")
@@ -394,19 +435,49 @@ def _thaw(v: Any) -> Any:
     return [_thaw(x) for x in v] if isinstance(v, (list, tuple)) else v
 
 
-def _check_factor_values(f: Factor, base: dict) -> None:
+def _as_float(v: Any) -> Any:
+    """Numbers as floats (``4`` and ``4.0`` are one level), anything else as it is."""
+    if isinstance(v, tuple):
+        return tuple(map(_as_float, v))
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+def _check_factor_values(f: Factor, base: dict) -> float:
     """Build the base run at each level / both ends of the range: a bad value fails now, with
-    the key's own message, not as thousands of failed samples."""
+    the key's own message, not as thousands of failed samples.  Returns the longest simulated
+    time of these runs [s]."""
     if f.discrete:
         values = list(f.levels)
     else:
         ends = (f.low, f.high)
         values = [v * float(get(base, f.key)) for v in ends] if f.relative else list(ends)
+    t_max = 0.0
     for v in values:
         try:
-            build_system(apply_values(base, {f: v}))
+            t_max = max(t_max, float(build_system(apply_values(base, {f: v})).t[-1]))
         except ConfigError as exc:
             raise ConfigError(f"study.factors.{f.name} ({f.key} = {v!r}) gives an invalid run: {exc}") from None
+    return t_max
+
+
+def _check_store_size(n: int, n_factors: int, outputs, histories, history_dt: float, t_max: float, base: dict,
+                      budget_gb: float) -> None:
+    """Refuse a study whose store (outputs, kept histories, design) would exceed the budget."""
+    per_sample = len(outputs) + 2 * n_factors + 4
+    if histories:
+        from ..vehicles import build_vehicle
+
+        veh = build_vehicle(base)
+        width = {"wheel": veh.n_wheels, "dof": veh.n_dofs}
+        n_time = t_max / history_dt + 1
+        for h in histories:
+            dims = VARIABLES[h][0]
+            per_sample += n_time * math.prod(width.get(d, 1) for d in dims[1:])
+    need = 8.0 * n * per_sample / 2**30
+    if not need <= budget_gb:
+        raise _err("study", f"{n:.4g} samples x {per_sample:.4g} values would need about {need:.3g} GiB, more than "
+                   f"study.max_store_gb = {budget_gb:g}: lower study.n or the factor levels, keep fewer histories "
+                   "or a coarser study.history_dt, or raise study.max_store_gb")
 
 
 def apply_values(base: dict, values: dict[Factor, Any]) -> dict:
