@@ -3,12 +3,21 @@ embedded as base64 PNG) and ``figures/*.png|svg``.
 
 A report is a list of blocks (headings, paragraphs, tables, figures) rendered twice, so the
 Markdown and the HTML always say the same thing.
+
+Inputs are checked before anything is written: a damaged or foreign ``result.nc``,
+``study.zarr`` or ``sensitivity.nc`` stops the report with one :class:`vbi.ConfigError` naming
+the file and what is wrong.  Every output file is written to a temporary name next to it and
+moved into place at the end, so a report that fails leaves an earlier one as it was.
 """
 from __future__ import annotations
 
 import base64
 import html
 import json
+import math
+import os
+import secrets
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,13 +25,21 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from ..collect import ResultError, open_netcdf, open_result
 from ..results import VARIABLES
+from ..validate import ConfigError
 from . import figures as fg
 from .checks import HEADER as CHECK_HEADER
 from .checks import engineering_checks
 
 FIGURES = "figures"
 MAX_HISTORY_SAMPLES = 8
+STUDY_STORE = "study.zarr"
+RUN_RESULT = "result.nc"
+SENSITIVITY = "sensitivity.nc"
+# what a run report draws on whatever the vehicle (the rest is shown where present)
+RUN_VARIABLES = ("time", "speed", "en_cutoff_frequency", "midspan_displacement", "static_midspan_displacement",
+                 "midspan_acceleration_en")
 
 
 @dataclass
@@ -32,6 +49,7 @@ class Report:
     folder: Path
     title: str
     blocks: list = field(default_factory=list)
+    files: dict[str, bytes] = field(default_factory=dict)   # figure files, by path in the folder
 
     def h(self, text: str, level: int = 2) -> None:
         self.blocks.append(("h", level, text))
@@ -43,8 +61,9 @@ class Report:
         self.blocks.append(("table", header, rows))
 
     def figure(self, fig, name: str, caption: str) -> None:
-        png = fg.save(fig, self.folder / FIGURES, name)
-        self.blocks.append(("fig", png, caption))
+        for fmt, data in fg.render(fig).items():
+            self.files[f"{FIGURES}/{name}.{fmt}"] = data
+        self.blocks.append(("fig", f"{FIGURES}/{name}.png", caption))
 
     # ------------------------------------------------------------------ rendering
     def markdown(self) -> str:
@@ -58,7 +77,7 @@ class Report:
                 out += ["| " + " | ".join(b[1]) + " |", "|" + "---|" * len(b[1])]
                 out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in b[2]] + [""]
             else:
-                rel = b[1].relative_to(self.folder).as_posix()
+                rel = b[1]
                 out += [f"![{b[2]}]({rel})", "", f"*{b[2]}* ([SVG]({rel[:-4]}.svg))", ""]
         return "\n".join(out)
 
@@ -74,7 +93,7 @@ class Report:
                 rows = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in b[2])
                 body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
             else:
-                data = base64.b64encode(b[1].read_bytes()).decode()
+                data = base64.b64encode(self.files[b[1]]).decode()
                 body.append(f'<figure><img alt="{html.escape(b[2])}" src="data:image/png;base64,{data}">'
                             f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
         css = ("body{font-family:system-ui,sans-serif;max-width:52rem;margin:2rem auto;padding:0 1rem;"
@@ -86,10 +105,64 @@ class Report:
                 f"</title><style>{css}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
 
     def write(self) -> Path:
-        (self.folder / "report.md").write_text(self.markdown())
-        out = self.folder / "report.html"
-        out.write_text(self.html())
-        return out
+        """Write the figures, ``report.md`` and ``report.html`` (last); return the HTML path."""
+        write_files(self.folder, {**self.files, "report.md": self.markdown().encode(),
+                                  "report.html": self.html().encode()})
+        return self.folder / "report.html"
+
+
+def write_files(folder: Path, files: dict[str, bytes]) -> None:
+    """Write ``{path in folder: content}``: every file to a temporary name unique to this
+    process first, then all moved into place (in order), so an error before the moves leaves
+    every existing file as it was, and a reader never sees a half-written one.
+
+    Raises
+    ------
+    vbi.ConfigError
+        A file or folder cannot be written (the message names it); folders this call made are
+        removed again.
+    """
+    made: list[Path] = []
+    staged: list[tuple[Path, Path]] = []
+    target = folder
+    done = False
+    try:
+        for sub in dict.fromkeys((folder / rel).parent for rel in files):
+            target = sub
+            _make_dirs(sub, made)
+        for rel, data in files.items():
+            target = folder / rel
+            tmp = target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+            with open(tmp, "xb") as fh:
+                staged.append((tmp, target))
+                fh.write(data)
+        for tmp, target in staged:
+            os.replace(tmp, target)
+        done = True
+    except OSError as exc:
+        raise ConfigError(f"{target}: cannot be written ({exc.strerror or exc}); the report is not "
+                          "written") from None
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+        if not done:
+            for d in reversed(made):
+                try:
+                    d.rmdir()
+                except OSError:
+                    pass
+
+
+def _make_dirs(path: Path, made: list[Path]) -> None:
+    missing = []
+    while not path.exists() and path != path.parent:
+        missing.append(path)
+        path = path.parent
+    if not path.is_dir():
+        raise ConfigError(f"{path}: exists and is not a directory; the report goes into a folder")
+    for d in reversed(missing):
+        d.mkdir()
+        made.append(d)
 
 
 def _inline(text: str) -> str:
@@ -108,8 +181,13 @@ def _show(value: float, units: str) -> str:
     return f"{value * s:.4g} {u}".strip()
 
 
+def _group(cfg: dict, name: str) -> dict:
+    node = cfg.get(name)
+    return node if isinstance(node, dict) else {}
+
+
 def _run_description(cfg: dict) -> str:
-    br, veh, tr, so = cfg.get("bridge", {}), cfg.get("vehicle", {}), cfg.get("track", {}), cfg.get("solver", {})
+    br, veh, tr, so = (_group(cfg, g) for g in ("bridge", "vehicle", "track", "solver"))
     track = "smooth track" if tr.get("type") == "smooth" else \
         f"FRA class {tr.get('irregularity_class')} irregularities (seed {tr.get('seed')})"
     return (f"Base run: vehicle `{veh.get('type')}` at {cfg.get('speed_kmh')} km/h on bridge "
@@ -118,8 +196,16 @@ def _run_description(cfg: dict) -> str:
             f"dt {so.get('dt')}).")
 
 
-def _spans(cfg: dict) -> list[float]:
-    return [float(s) for s in cfg.get("bridge", {}).get("spans", [25.0])]
+def _spans(cfg: dict, source: Path) -> list[float]:
+    spans = _group(cfg, "bridge").get("spans", [25.0])
+    try:
+        out = [float(s) for s in spans]
+    except (TypeError, ValueError):
+        out = []
+    if not out or not all(math.isfinite(s) and s > 0 for s in out):
+        raise ConfigError(f"{source}: its recorded configuration has bridge.spans = {spans!r}, not a list of "
+                          "span lengths [m]")
+    return out
 
 
 def resonance_speeds(cfg: dict, v_range: tuple[float, float]) -> list[tuple[str, float]]:
@@ -156,14 +242,146 @@ def _checks_section(rep: Report, values: dict[str, np.ndarray], spans: list[floa
     rep.table(CHECK_HEADER, [c.row() for c in checks])
 
 
+# ---------------------------------------------------------------------------- reading
+def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict]:
+    """The study store of a run dir, in memory, with its study identity and base config;
+    ConfigError naming the store if it is not a readable, complete vbi study store."""
+    from ..study import open_study
+
+    store = run_dir / STUDY_STORE
+    if not store.is_dir():
+        raise ConfigError(f"{store}: not a zarr store (a file, not a directory)")
+    if not any(store.iterdir()):
+        raise ConfigError(f"{store}: an empty directory, not a zarr store")
+    # zarr and xarray warn about foreign stores (no consolidated metadata, another zarr
+    # format): the error below says what is wrong, so their warnings count only for a good store
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            ds = open_study(run_dir)
+        except json.JSONDecodeError:
+            raise ConfigError(f"{store}: its attribute 'study_config' is not JSON (the identity of a vbi "
+                              "study)") from None
+        except Exception as exc:  # noqa: BLE001 - zarr raises many kinds of errors on foreign content
+            # zarr names a metadata file it cannot find by its bare name (ValueError('.zmetadata'))
+            bare = len(exc.args) == 1 and isinstance(exc.args[0], str) and len(exc.args[0].split()) == 1
+            why = f"no {exc.args[0]} in it; vbi writes consolidated zarr stores" if bare else _brief(exc)
+            raise ConfigError(f"{store}: not a readable zarr store ({why})") from None
+        ident, base = _check_study(ds, store)
+        try:
+            ds = ds.load()
+        except Exception as exc:  # noqa: BLE001 - a damaged chunk fails only when it is read
+            raise ConfigError(f"{store}: damaged study store: its data cannot be read ({_brief(exc)})") from None
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return ds, ident, base
+
+
+def _check_study(ds: xr.Dataset, store: Path) -> tuple[dict, dict]:
+    if "study_config" not in ds.attrs:
+        names = ", ".join(map(str, list(ds.variables)[:8])) or "no variables"
+        raise ConfigError(f"{store}: not a vbi study store: no attribute 'study_config' (it holds {names})")
+    ident = _json_attr(ds, "study_config", store)
+    base = _json_attr(ds, "config", store)
+    factors, outputs = ident.get("factors"), ident.get("outputs")
+    histories = ident.get("histories") or []
+    if not (isinstance(factors, list) and all(_is_factor(f) for f in factors)):
+        raise ConfigError(f"{store}: its study_config has no valid list of factors (name, key, levels or "
+                          "low/high, relative, units)")
+    if not (isinstance(outputs, list) and outputs and all(isinstance(o, str) for o in outputs)
+            and isinstance(histories, list) and all(isinstance(h, str) for h in histories)):
+        raise ConfigError(f"{store}: its study_config has no valid list of outputs and histories")
+    absent = [a for a in ("study", "design", "seed", "fingerprint") if a not in ds.attrs]
+    if absent:
+        raise ConfigError(f"{store}: {_are(absent, 'attribute')} missing: not a complete vbi study store")
+    needed = ["status", *(f["name"] for f in factors), *outputs, *histories, *(["time"] if histories else [])]
+    missing = [v for v in needed if v not in ds.variables]
+    if missing:
+        raise ConfigError(f"{store}: {_are(missing)} missing (listed in its study_config): an incomplete or "
+                          "damaged study store")
+    for name in ["status", *(f["name"] for f in factors), *outputs]:
+        if ds[name].dims != ("sample",):
+            raise ConfigError(f"{store}: variable {name!r} has dimensions {ds[name].dims}; in a study store it "
+                              "has ('sample',)")
+    for name in ["status", *outputs]:
+        if ds[name].dtype.kind not in "biuf":
+            raise ConfigError(f"{store}: variable {name!r} is of type {ds[name].dtype}, not numeric")
+    for name in histories:
+        if ds[name].dims[:2] != ("sample", "time"):
+            raise ConfigError(f"{store}: history {name!r} has dimensions {ds[name].dims}; in a study store "
+                              "they start with ('sample', 'time')")
+    return ident, base
+
+
+def _is_factor(f) -> bool:
+    if not (isinstance(f, dict) and isinstance(f.get("name"), str) and isinstance(f.get("key"), str)
+            and isinstance(f.get("units"), str)):
+        return False
+    if f.get("levels"):
+        return isinstance(f["levels"], list)
+    return all(isinstance(f.get(k), (int, float)) and not isinstance(f.get(k), bool) for k in ("low", "high"))
+
+
+def _json_attr(ds: xr.Dataset, name: str, source: Path) -> dict:
+    try:
+        value = json.loads(ds.attrs[name])
+    except KeyError:
+        raise ConfigError(f"{source}: no attribute {name!r}") from None
+    except (TypeError, ValueError):
+        value = None
+    if not isinstance(value, dict):
+        raise ConfigError(f"{source}: its attribute {name!r} is not a JSON object")
+    return value
+
+
+def _read_sensitivity(path: Path) -> xr.Dataset:
+    try:
+        sens = open_netcdf(path, load=True)
+    except ResultError as exc:
+        raise ConfigError(str(exc)) from None
+    groups = {"S1": ("S1", "S1_conf", "ST", "ST_conf"), "mu_star": ("mu_star", "sigma"),
+              "S1_convergence": ("S1_convergence", "ST_convergence", "n_runs")}
+    present = [k for k in groups if k in sens]
+    if not present:
+        raise ConfigError(f"{path}: no sensitivity indices (S1 or mu_star) in it")
+    for key in present:
+        missing = [v for v in groups[key] if v not in sens.variables]
+        if missing:
+            raise ConfigError(f"{path}: {_are(missing)} missing next to {key!r}: an incomplete sensitivity "
+                              "file")
+        for v in groups[key]:
+            if v != "n_runs" and not {"output", "parameter"} <= set(sens[v].dims):
+                raise ConfigError(f"{path}: variable {v!r} has dimensions {sens[v].dims}, not (output, parameter)")
+    return sens
+
+
+def _read_run(path: Path) -> tuple[xr.Dataset, dict]:
+    try:
+        ds, cfg = open_result(path, load=True)
+    except ResultError as exc:
+        raise ConfigError(str(exc)) from None
+    missing = [v for v in RUN_VARIABLES if v not in ds.variables]
+    if missing:
+        raise ConfigError(f"{path}: {_are(missing)} missing: not a complete vbi-run result")
+    if ds["time"].dims != ("time",) or ds["time"].dtype.kind not in "iuf":
+        raise ConfigError(f"{path}: its time coordinate is not a series of times on dimension 'time'")
+    return ds, cfg
+
+
+def _are(names: list[str], what: str = "variable") -> str:
+    """``variable 'daf' is`` / ``variables 'a', 'b' are``."""
+    listed = ", ".join(repr(n) for n in names)
+    return f"{what} {listed} is" if len(names) == 1 else f"{what}s {listed} are"
+
+
+def _brief(exc: Exception) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 # ---------------------------------------------------------------------------- studies
 def study_report(run_dir: Path, out: Path | None = None) -> Report:
     """The report of a ``vbi-study`` run dir (written to ``out``, default the run dir)."""
-    from ..study import open_study
-
-    ds = open_study(run_dir).load()
-    ident = json.loads(ds.attrs["study_config"])
-    base = json.loads(ds.attrs["config"])
+    ds, ident, base = _read_study(run_dir)
     factors = [f["name"] for f in ident["factors"]]
     outputs = list(ident["outputs"])
     rep = Report(out or run_dir, f"Study {ds.attrs['study']}")
@@ -190,14 +408,15 @@ def study_report(run_dir: Path, out: Path | None = None) -> Report:
                  if y.size and np.any(np.isfinite(y)) else ["-"] * 3)
         rows.append([f"`{o}`", fg.display(u)[1] or "-", ds[o].attrs.get("long_name", ""), *stats])
     rep.table(["output", "units", "description", "min", "median", "max"], rows)
-    _checks_section(rep, {o: ds[o].values[done] for o in outputs}, _spans(base), "samples")
+    _checks_section(rep, {o: ds[o].values[done] for o in outputs}, _spans(base, run_dir / STUDY_STORE),
+                    "samples")
     if ds.attrs.get("notes"):
         rep.h("Notes and comparison with the thesis")
         for para in str(ds.attrs["notes"]).strip().split("\n\n"):
             rep.p(" ".join(para.split()))
-    sens_path = run_dir / "sensitivity.nc"
+    sens_path = run_dir / SENSITIVITY
     if sens_path.exists():
-        _sensitivity_section(rep, xr.load_dataset(sens_path))
+        _sensitivity_section(rep, _read_sensitivity(sens_path))
     if ds.attrs["design"] == "grid":
         _grid_section(rep, ds, factors, outputs, base)
     else:
@@ -311,31 +530,36 @@ def _history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: l
 # ---------------------------------------------------------------------------- single runs
 def run_report(run_dir: Path, out: Path | None = None) -> Report:
     """The report of a ``vbi-run`` result (``result.nc``; written to ``out``, default the run dir)."""
-    ds = xr.load_dataset(run_dir / "result.nc", engine="h5netcdf")
-    cfg = json.loads(ds.attrs["config"])
-    rep = Report(out or run_dir, f"Run: {ds.attrs['vehicle']} at {float(ds.speed) * 3.6:g} km/h")
+    source = run_dir / RUN_RESULT
+    ds, cfg = _read_run(source)
+    a = ds.attrs
+    vehicle = a.get("vehicle", _group(cfg, "vehicle").get("type", "?"))
+    rep = Report(out or run_dir, f"Run: {vehicle} at {float(ds.speed) * 3.6:g} km/h")
     rep.p(_run_description(cfg))
-    rep.p(f"Time step {ds.attrs['time_step']:.3g} s, {ds.sizes['time']} steps, bridge "
-          f"{ds.attrs['bridge_reduction']} ({ds.attrs['bridge_n_dofs']} DOFs, {ds.attrs['bridge_n_elements']} "
-          f"elements), EN cut-off {float(ds.en_cutoff_frequency):.3g} Hz; vbi {ds.attrs.get('vbi_version')}. "
-          f"Signs: {ds.attrs.get('sign_convention')}.")
+    step = a.get("time_step")
+    step = f"{step:.3g} s" if isinstance(step, (int, float, np.number)) else "?"
+    rep.p(f"Time step {step}, {ds.sizes['time']} steps, bridge "
+          f"{a.get('bridge_reduction', '?')} ({a.get('bridge_n_dofs', '?')} DOFs, {a.get('bridge_n_elements', '?')} "
+          f"elements), EN cut-off {float(ds.en_cutoff_frequency):.3g} Hz; vbi {a.get('vbi_version')}. "
+          f"Signs: {a.get('sign_convention')}.")
     rep.h("Results")
     scalars = [n for n in VARIABLES if n in ds and ds[n].ndim == 0]
     rep.table(["quantity", "value", "description"],
               [[f"`{n}`", _show(float(ds[n]), _units(ds, n)), ds[n].attrs.get("long_name", "")] for n in scalars])
-    _checks_section(rep, {n: np.atleast_1d(ds[n].values) for n in scalars}, _spans(cfg), "run")
+    _checks_section(rep, {n: np.atleast_1d(ds[n].values) for n in scalars}, _spans(cfg, source), "run")
     t = ds.time.values
     panels = [("midspan_displacement", "m", t, [("dynamic", ds.midspan_displacement.values),
                                                  ("static", ds.static_midspan_displacement.values)]),
               ("midspan_acceleration_en", "m s-2", t, [("EN cut-off", ds.midspan_acceleration_en.values)])]
-    if np.any(np.isfinite(ds.body_displacement.values)):
+    if "body_displacement" in ds and np.any(np.isfinite(ds.body_displacement.values)):
         body = ds.body_displacement.values
-        panels += [("body_displacement, from static", "m", t, [("car body", body - body[0])]),
-                   ("body_acceleration", "m s-2", t, [("car body", ds.body_acceleration.values)])]
+        panels.append(("body_displacement, from static", "m", t, [("car body", body - body[0])]))
+        if "body_acceleration" in ds:
+            panels.append(("body_acceleration", "m s-2", t, [("car body", ds.body_acceleration.values)]))
     dofs = list(ds.dof.values) if "dof" in ds.dims else []
-    if "body_pitch" in dofs:
+    if "body_pitch" in dofs and "vehicle_displacement" in ds:
         panels.append(("body_pitch", "rad", t, [("car body", ds.vehicle_displacement.sel(dof="body_pitch").values)]))
-    if ds.sizes.get("wheel", 0):
+    if ds.sizes.get("wheel", 0) and "contact_force" in ds:
         panels.append(("contact_force", "N", t, [(f"wheel {w}", ds.contact_force.values[:, w])
                                                   for w in range(ds.sizes["wheel"])]))
     rep.h("Time histories")
@@ -346,15 +570,24 @@ def run_report(run_dir: Path, out: Path | None = None) -> Report:
 
 def build_report(run_dir: str | Path, out: str | Path | None = None) -> Path:
     """Write the report of a study or run dir (into ``out``, default the run dir); return the
-    path of ``report.html``."""
+    path of ``report.html``.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``run_dir`` holds neither ``study.zarr`` nor ``result.nc``.
+    vbi.ConfigError
+        An input is damaged or not vbi's (the message names the file and what is wrong), or
+        ``out`` is not a folder that can be written; no file is changed then.
+    """
     run_dir = Path(run_dir)
     out = Path(out) if out is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    if (run_dir / "study.zarr").exists():
+    if out is not None and out.exists() and not out.is_dir():
+        raise ConfigError(f"{out}: exists and is not a directory; the report goes into a folder")
+    if (run_dir / STUDY_STORE).exists():
         rep = study_report(run_dir, out)
-    elif (run_dir / "result.nc").exists():
+    elif (run_dir / RUN_RESULT).exists():
         rep = run_report(run_dir, out)
     else:
-        raise FileNotFoundError(f"{run_dir}: neither study.zarr nor result.nc is there")
+        raise FileNotFoundError(f"{run_dir}: neither {STUDY_STORE} nor {RUN_RESULT} is there")
     return rep.write()

@@ -3,8 +3,8 @@ pyplot state, Agg canvas): a consistent style, labelled axes with units, sizes r
 report width (about 16 cm)."""
 from __future__ import annotations
 
+import io
 import math
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -45,13 +45,15 @@ def new_figure(n_panels: int, ncols: int = 2, height: float = 2.3) -> tuple[Figu
     return fig, list(axes[:n_panels])
 
 
-def save(fig: Figure, folder: Path, name: str) -> Path:
-    """Write ``name.png`` and ``name.svg``; return the PNG path."""
-    folder.mkdir(parents=True, exist_ok=True)
+def render(fig: Figure) -> dict[str, bytes]:
+    """The figure as ``{"png": bytes, "svg": bytes}`` (the report writes them with its text)."""
+    out = {}
     with rc_context(STYLE):
-        fig.savefig(folder / f"{name}.png")
-        fig.savefig(folder / f"{name}.svg")
-    return folder / f"{name}.png"
+        for fmt in ("png", "svg"):
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt)
+            out[fmt] = buf.getvalue()
+    return out
 
 
 def styled(fn):
