@@ -1,9 +1,10 @@
 """Run directories: one writing process at a time, and files that appear whole or not at all.
 
 - :func:`exclusive` holds a lock on a run dir for the whole run (``vbi-run``, ``vbi-study``,
-  ``vbi-report``).  The lock is an ``fcntl`` lock on ``<run dir>/.vbi.lock``: the kernel drops it
-  when its process dies, so a stale lock (a killed run) is simply taken over, and a second
-  process on a busy dir stops at once with the holder's pid, command and start time.
+  ``vbi-report``).  The lock is an ``fcntl`` lock on ``<run dir>/.vbi.lock`` (removed when the run ends): the
+  kernel drops it when its process dies, so a stale lock (a killed run) is simply taken over,
+  and a second process on a busy dir stops at once with the holder's pid, command and start
+  time.
 - :func:`temporary` names a temporary file unique to this process beside its target, and
   :func:`replace` moves it into place atomically, so a reader never sees a half-written file
   and a failed run leaves an existing file as it was.
@@ -60,16 +61,25 @@ def exclusive(run_dir: str | Path, prog: str) -> Iterator[Path]:
         finally:
             _HELD[d] -= 1
         return
-    fd = os.open(d / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as exc:
-        holder = _holder(fd)
-        os.close(fd)
-        if exc.errno not in (errno.EAGAIN, errno.EACCES):
-            raise
-        raise Busy(f"{d} is in use by {holder}; wait for it to finish or choose another run dir "
-                          "(hydra.run.dir=...)") from None
+    path = d / LOCK
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = _holder(fd)
+            os.close(fd)
+            if exc.errno not in (errno.EAGAIN, errno.EACCES):
+                raise
+            raise Busy(f"{d} is in use by {holder}; wait for it to finish or choose another run dir "
+                       "(hydra.run.dir=...)") from None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)            # the holder removed the file as we opened it: lock the new one
     info = {"pid": os.getpid(), "host": socket.gethostname(), "command": prog,
             "argv": sys.argv[1:], "started": time.strftime("%Y-%m-%d %H:%M:%S")}
     os.ftruncate(fd, 0)
@@ -79,8 +89,8 @@ def exclusive(run_dir: str | Path, prog: str) -> Iterator[Path]:
         yield d
     finally:
         del _HELD[d]
-        os.ftruncate(fd, 0)
-        os.close(fd)        # releases the lock; the empty file stays (removing it would race)
+        path.unlink(missing_ok=True)    # while still locked: a waiting opener sees the inode change
+        os.close(fd)
 
 
 def check_free(run_dir: str | Path) -> None:
