@@ -35,6 +35,8 @@ BIN = Path(sys.executable).parent
 
 
 def free_port() -> int:
+    """A loopback TCP port nobody listens on when it is returned (free for the caller to bind or
+    to connect to and be refused)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -57,10 +59,14 @@ def dask_cluster(tmp_path_factory, study_env):
     addr = f"tcp://127.0.0.1:{free_port()}"
     env = {**os.environ, **study_env, "PYTHONPATH": os.pathsep.join([str(TESTS_DIR), os.environ.get("PYTHONPATH", "")])}
     logs = open(d / "dask.log", "w")
+    # every server on loopback: the scheduler's and the workers' HTTP servers (health, metrics)
+    # run even with --no-dashboard, on all interfaces unless given an address; the nannies follow --host
+    loopback_http = ["--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
     procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", addr.rsplit(":", 1)[1],
-                               "--no-dashboard"], env=env, stdout=logs, stderr=logs)]
-    procs.append(subprocess.Popen([str(BIN / "dask"), "worker", addr, "--nworkers", "2", "--nthreads", "1",
-                                   "--no-dashboard", "--local-directory", str(d)], env=env, stdout=logs, stderr=logs))
+                               *loopback_http], env=env, stdout=logs, stderr=logs)]
+    procs.append(subprocess.Popen([str(BIN / "dask"), "worker", addr, "--host", "127.0.0.1", "--nworkers", "2",
+                                   "--nthreads", "1", *loopback_http, "--local-directory", str(d)],
+                                  env=env, stdout=logs, stderr=logs))
     try:
         deadline = time.time() + 90
         while True:

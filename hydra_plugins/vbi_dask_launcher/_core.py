@@ -32,6 +32,8 @@ from hydra.errors import CompactHydraException
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
+from vbi.validate import ConfigError
+
 if TYPE_CHECKING:
     from distributed import Client
 
@@ -44,8 +46,9 @@ log = logging.getLogger(__name__)
 _JOB_LOCK = threading.Lock()
 
 
-class DaskLauncherError(CompactHydraException):
-    """A launcher setting that cannot be used; Hydra prints only the message."""
+class DaskLauncherError(CompactHydraException, ConfigError):
+    """A launcher setting that cannot be used; Hydra prints only the message, and callers that
+    handle vbi's configuration errors catch it as one."""
 
 
 def launch(launcher: "DaskLauncher", job_overrides: Sequence[Sequence[str]],
@@ -201,12 +204,23 @@ def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
     from dask.utils import parse_timedelta
     from distributed import Client, LocalCluster, worker_client
 
+    # the address checks, timed connect and loopback defaults of the studies; imported here, not
+    # at module level, because the workers import this module to run the jobs and need none of it
+    from vbi.study import cluster
+
     try:
         timeout = parse_timedelta(launcher.timeout, default="s")
     except (ValueError, KeyError, TypeError):
-        raise DaskLauncherError(f"hydra.launcher.timeout = {launcher.timeout!r}: not a duration "
-                                f"such as '10s' or '500ms'") from None
+        timeout = None
+    if timeout is None or not timeout > 0:
+        raise DaskLauncherError(f"hydra.launcher.timeout = {launcher.timeout!r}: not a duration > 0 "
+                                f"such as '10s' or '500ms'")
     scheduler = launcher.scheduler
+    if scheduler is not None:
+        try:
+            scheduler = cluster.check_address(scheduler, "hydra.launcher.scheduler")
+        except ConfigError as exc:
+            raise DaskLauncherError(str(exc)) from None
 
     worker = _current_worker()
     if worker is not None and scheduler in (None, worker.scheduler.address):
@@ -219,11 +233,11 @@ def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
         return
 
     if scheduler is not None:
+        where = f"hydra.launcher.scheduler = {scheduler}{cluster.env_note(scheduler)}"
         try:
-            client = Client(scheduler, timeout=timeout)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise DaskLauncherError(f"hydra.launcher.scheduler = {scheduler}: cannot connect "
-                                    f"within {launcher.timeout}: {exc}") from None
+            client = cluster.connect(scheduler, timeout, where)
+        except ConfigError as exc:
+            raise DaskLauncherError(str(exc)) from None
         with client:
             n = len(client.scheduler_info().get("workers", {}))
             log.info(f"Dask launcher: using the Dask scheduler at {scheduler} ({n} workers)")
@@ -235,15 +249,21 @@ def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
     if launcher.n_workers < 1 or launcher.threads_per_worker < 1:
         raise DaskLauncherError(f"hydra.launcher.n_workers = {launcher.n_workers}, threads_per_worker "
                                 f"= {launcher.threads_per_worker}: both must be >= 1")
+    try:
+        cluster.check_local_workers(launcher.n_workers, "hydra.launcher.n_workers", "hydra.launcher.scheduler")
+    except ConfigError as exc:
+        raise DaskLauncherError(str(exc)) from None
     if launcher.threads_per_worker > 1:
         log.warning("Dask launcher: threads_per_worker > 1 gives no extra parallelism, Hydra jobs "
                     "in one worker process run one at a time")
-    # without a dashboard the scheduler still opens its HTTP server (health, metrics), by default
-    # on port 8787: a free local port avoids a clash and a warning when several sweeps run at once
-    no_dashboard = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
+    # every server of the local cluster on loopback (or $VBI_DASK_HOST), without a dashboard
+    try:
+        kwargs = cluster.local_cluster_kwargs(cluster.local_host(), dashboard=False)
+    except ConfigError as exc:
+        raise DaskLauncherError(str(exc)) from None
     with LocalCluster(n_workers=launcher.n_workers, threads_per_worker=launcher.threads_per_worker,
-                      processes=True, dashboard_address=None, scheduler_kwargs=no_dashboard) as cluster, \
-            Client(cluster) as client:
-        log.info(f"Dask launcher: started a local Dask cluster at {cluster.scheduler_address} "
+                      processes=True, **kwargs) as local, \
+            Client(local) as client:
+        log.info(f"Dask launcher: started a local Dask cluster at {local.scheduler_address} "
                  f"({launcher.n_workers} worker processes x {launcher.threads_per_worker} threads)")
         yield client

@@ -21,12 +21,15 @@ class DaskLauncherConf:
     Attributes
     ----------
     scheduler
-        Address of a running Dask scheduler (``tcp://host:8786``); defaults to the environment
-        variable ``DASK_SCHEDULER_ADDRESS``.  ``null`` starts a local cluster for the sweep.
+        Address of a running Dask scheduler (``tcp://host:8786``, ``tls://`` with Dask's TLS
+        config); defaults to the environment variable ``DASK_SCHEDULER_ADDRESS``.  Checked
+        before use.  ``null`` starts a local cluster for the sweep, every server of which
+        listens on 127.0.0.1 (``$VBI_DASK_HOST`` names another interface; docs/cluster.md).
     n_workers, threads_per_worker
-        Size of that local cluster (worker processes, threads per process).
+        Size of that local cluster (worker processes, at most 4 per core; threads per process).
     timeout
-        Connect timeout for ``scheduler`` (a Dask duration such as ``"10s"``).
+        Connect timeout for ``scheduler`` (a Dask duration such as ``"10s"``), held whatever
+        server listens at the address.
     """
 
     _target_: str = "hydra_plugins.vbi_dask_launcher.dask_launcher.DaskLauncher"
