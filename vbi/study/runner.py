@@ -1,18 +1,22 @@
 """Run a study on Dask: batches of samples per task, region writes, resume, progress.
 
 Data path: ``spec -> design matrix -> store template -> batches on Dask workers (simulate, write
-their region) -> sensitivity.nc``.  A batch is one zarr chunk along ``sample``; a rerun of the same
-study on the same run dir submits only the batches that still have pending or failed samples,
-and within them recomputes only those samples.
+their region and its record) -> verification -> sensitivity.nc``.  A batch is one zarr chunk
+along ``sample``; a rerun of the same study on the same run dir first verifies the store
+(:func:`vbi.study.store.verify_store`), rebuilds damaged template files, makes damaged or
+unrecorded batches pending, then submits only the batches that still have pending or failed
+samples, and within intact batches recomputes only those samples.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +24,7 @@ import xarray as xr
 
 from ..results import resample, result_arrays
 from ..system import run_duration
+from ..validate import ConfigError
 from .cluster import dask_client
 from .design import sample as design_sample
 from .sensitivity import analyze, convergence_table
@@ -27,13 +32,19 @@ from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_mode
 from .store import (
     DONE,
     FAILED,
+    PENDING,
     STORE,
-    check_existing,
+    VerifyReport,
     create,
     factor_columns,
     history_coords,
     read_region,
+    repair_template,
+    reset_batch,
+    store_path,
     template,
+    unique_tmp,
+    verify_store,
     write_region,
 )
 
@@ -171,38 +182,82 @@ def history_grid(spec: StudySpec, X: np.ndarray) -> np.ndarray | None:
     return spec.history_dt * np.arange(int(np.ceil(t_max / spec.history_dt)) + 1)
 
 
-def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset:
+def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport:
     """Run (or resume) a study in ``run_dir``; return the store, opened lazily.
+
+    An existing store of the study is verified first: damaged template files are rebuilt,
+    damaged or unrecorded batches recomputed (logged as warnings, file by file).  With
+    ``spec.verify`` nothing runs: the store is verified, the result logged and the
+    :class:`~vbi.study.store.VerifyReport` returned.  The returned dataset's ``verification``
+    attribute is the final check's first line.
 
     Raises
     ------
-    vbi.ConfigError : a store of another study in the run dir, or an unreachable scheduler;
-        nothing is written in either case.
+    vbi.ConfigError : a store of another study, something else, or a store without integrity
+        records in the run dir, or an unreachable scheduler; nothing is written in any case.
     """
     run_dir = Path(run_dir)
     path = run_dir / STORE
+    if spec.verify:
+        report = verify_store(path, spec)
+        (log.info if report.ok else log.error)("%s", report.summary())
+        return report
     X = design_sample(spec.design, list(spec.factors), spec.n, spec.seed, second_order=spec.second_order,
                       morris_levels=spec.morris_levels)
-    status = check_existing(path, spec)                 # raises before anything is written
+    report = verify_store(path, spec)                   # raises below before anything is written
+    if report.state in ("foreign", "other", "legacy"):
+        raise ConfigError(report.message)
+    if report.batch_size and report.batch_size != spec.batch_size:
+        # the chunking is the store's: batches of another size would share chunks
+        log.info("%s: batches of %d samples, as the store was created (not %d)", path, report.batch_size,
+                 spec.batch_size)
+        spec = dataclasses.replace(spec, batch_size=report.batch_size)
     n, b = X.shape[0], spec.batch_size
-    if status is not None and np.all(status == DONE):
-        log.info("%s: all %d samples already done", path, n)
+    if report.complete:
+        log.info("%s: all %d samples already done; %s", path, n, report.summary().splitlines()[0])
     else:
         grid = history_grid(spec, X)
         with dask_client(spec) as client:
-            if status is None:
+            if report.state == "absent":
                 run_dir.mkdir(parents=True, exist_ok=True)
                 create(path, template(spec, X, grid), b)
                 status = np.zeros(n, dtype=np.int8)
                 log.info("study %s: %s design, %d samples in %d batches -> %s", spec.name, spec.design, n,
                          math.ceil(n / b), path)
             else:
+                status = _repair(spec, path, X, grid, report)
                 log.info("resuming %s: %d of %d samples done, %d failed before (rerun)", path,
                          int(np.sum(status == DONE)), n, int(np.sum(status == FAILED)))
             _evaluate(client, spec, X, grid, path, status)
+        report = verify_store(path, spec)
+        (log.info if report.ok else log.error)("%s", report.summary())
     if spec.sensitivity and spec.design in ("sobol", "morris"):
-        write_sensitivity(spec, path, X, run_dir)
-    return open_study(run_dir)
+        write_sensitivity(spec, path, X, run_dir, report)
+    return _open(path, report)
+
+
+def _repair(spec: StudySpec, path: Path, X: np.ndarray, grid, report: VerifyReport) -> np.ndarray:
+    """Rebuild the template if it fails verification and make untrusted batches pending;
+    return the status to resume from."""
+    if report.state == "incomplete" or report.template_bad:
+        what = ("its creation was interrupted or its template record is lost" if report.state == "incomplete"
+                else "damaged template files: " + "; ".join(f"{k} {v}" for k, v in report.template_bad.items()))
+        log.warning("%s: rebuilding the template (%s)", path, what)
+        rewritten = repair_template(path, template(spec, X, grid), spec.batch_size, report)
+        log.warning("%s: template rebuilt, %d files rewritten%s", path, len(rewritten),
+                    f": {', '.join(rewritten[:20])}" if len(rewritten) <= 20 else "")
+        report = verify_store(path, spec)
+        if report.state != "checked" or report.template_bad:
+            raise ConfigError(f"{path}: the template could not be rebuilt:\n{report.summary()}")
+    for start, probs in sorted(report.damaged.items()):
+        log.warning("%s: damaged batch (%s), recomputed: %s", path, report.batches(start),
+                    ", ".join(f"{k} {v}" for k, v in probs.items()))
+    if report.unrecorded:
+        log.info("%s: %d batches were written without their record (interrupted), recomputed: %s", path,
+                 len(report.unrecorded), ", ".join(map(report.batches, report.unrecorded)))
+    for start in report.untrusted():
+        reset_batch(path, start, report)
+    return report.status if report.status is not None else np.zeros(X.shape[0], dtype=np.int8)
 
 
 def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: np.ndarray) -> None:
@@ -234,16 +289,25 @@ def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: 
                     failed, "; ".join(f"sample {i}: {e}" for i, e in first_errors[:3]))
 
 
-def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path) -> xr.Dataset | None:
-    """Sobol / Morris indices of every output to ``sensitivity.nc`` (all samples must be done)."""
-    # read with zarr, not through dask: inside a Dask task (the Hydra dask launcher) a dask
-    # compute would wait for the worker thread this study occupies
-    data = read_region(path, [*spec.outputs, "status"], 0, X.shape[0])
-    status = data["status"]
+def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path,
+                      report: VerifyReport | None = None) -> xr.Dataset | None:
+    """Sobol / Morris indices of every output to ``sensitivity.nc``.
+
+    Only from a store that verifies with every sample done (``report``: a verification of
+    ``path`` just made; None: verify now); otherwise nothing is written and None returned.
+    """
+    report = report if report is not None else verify_store(path, spec)
+    if not report.ok:
+        log.warning("sensitivity not computed: the store failed verification\n%s", report.summary())
+        return None
+    status = report.status
     if np.any(status != DONE):
         log.warning("sensitivity skipped: %d samples are not done (rerun the study to retry them)",
                     int(np.sum(status != DONE)))
         return None
+    # read with zarr, not through dask: inside a Dask task (the Hydra dask launcher) a dask
+    # compute would wait for the worker thread this study occupies
+    data = read_region(path, list(spec.outputs), 0, X.shape[0])
     Y = {k: data[k] for k in spec.outputs}
     units = {k: output_meta(spec, k)[1] for k in spec.outputs}
     sens = analyze(spec.design, list(spec.factors), X, Y, second_order=spec.second_order, seed=spec.seed,
@@ -253,9 +317,12 @@ def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path)
     for name in ("output", "parameter"):
         sens[name].attrs.update({"units": "1", "long_name": name})
     out = run_dir / SENSITIVITY
-    tmp = out.with_suffix(".nc.tmp")
-    sens.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, out)   # a reader never sees a half-written file
+    tmp = unique_tmp(out)   # per process: concurrent studies in one dir never share it
+    try:
+        sens.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, out)   # a reader never sees a half-written file
+    finally:
+        tmp.unlink(missing_ok=True)
     if sens.attrs.get("skipped_outputs"):
         log.info("not analysed: %s", sens.attrs["skipped_outputs"])
     for o in sens.output.values:
@@ -277,23 +344,61 @@ def _index_table(sens: xr.Dataset, output: str) -> str:
     return "\n".join(rows)
 
 
-def open_study(path: str | Path) -> xr.Dataset:
+def open_study(path: str | Path, verify: bool = True) -> xr.Dataset:
     """Open a study store from its run dir or the ``study.zarr`` path.
 
     The factors are coordinates on ``sample``, and every per-sample variable (factors,
     scalar outputs, status, design matrix) is loaded: they are small, and selection
     (``st.where(st.speed_kmh > 250, drop=True)``) and grouping (``st.daf.groupby("irregularity_class")``)
     then work as on any in-memory dataset.  Time histories stay lazy (dask) until used.
+
+    Parameters
+    ----------
+    verify : check the store against its integrity records first (reads every file once).
+        Samples of a damaged or unrecorded batch then read as pending, with NaN outputs and a
+        warning; ``attrs["verification"]`` is the check's first line.  A store written without
+        records opens with a warning that it cannot be verified.
+
+    Raises
+    ------
+    FileNotFoundError : no store there.
+    vbi.ConfigError : not a study store, an incomplete one, or damaged template files (the
+        factor values cannot be trusted; rerunning the study rebuilds them).
     """
-    p = Path(path)
-    if p.is_dir() and (p / STORE).exists():
-        p = p / STORE
+    p = store_path(path)
     if not p.exists():
         raise FileNotFoundError(f"{path}: no {STORE} there")
+    return _open(p, verify_store(p) if verify else None)
+
+
+def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
+    if report is not None:
+        if report.state == "legacy":
+            warnings.warn(f"{p} was written without integrity records (an older vbi): its data cannot be "
+                          "verified", UserWarning, stacklevel=3)
+        elif report.state != "checked" or report.template_bad:
+            raise ConfigError(report.summary())
     ds = xr.open_zarr(p, consolidated=True)
-    factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
+    ident = json.loads(ds.attrs.get("study_config", "{}"))
+    factors = [f["name"] for f in ident.get("factors", [])]
     ds = ds.set_coords([f for f in factors if f in ds.data_vars])
     for var in ds.variables.values():
         if set(var.dims) <= {"sample", "parameter"}:
             var.load()
+    if report is None or report.state != "checked":
+        return ds
+    ds.attrs["verification"] = report.summary().splitlines()[0]
+    untrusted = report.untrusted()
+    if untrusted:
+        warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
+                      stacklevel=3)
+        keep = np.ones(ds.sizes["sample"], dtype=bool)
+        for start in untrusted:
+            keep[start:start + report.batch_size] = False
+        status, error = ds.status.values.copy(), ds.error.values.copy()
+        status[~keep], error[~keep] = PENDING, ""
+        ds["status"], ds["error"] = ds.status.copy(data=status), ds.error.copy(data=error)
+        mask = xr.DataArray(keep, dims="sample")
+        for name in [*ident.get("outputs", []), *ident.get("histories", [])]:
+            ds[name] = ds[name].where(mask).assign_attrs(ds[name].attrs)
     return ds

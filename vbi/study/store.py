@@ -1,16 +1,51 @@
-"""The study store: one zarr dataset, created as a template and filled by region writes.
+"""The study store: one zarr dataset, created as a template and filled batch by batch, with
+sha256 records that make every file of it verifiable.
 
 Layout (dims ``sample`` and, for kept histories, ``time`` and the vehicle's ``wheel``/``dof``):
 every factor as a ``(sample,)`` variable in its units, the raw design matrix, every output,
 ``status`` (0 pending, 1 done, -1 failed) and ``error``.  The ``sample`` chunk is the batch of
-one Dask task, so tasks never share a chunk; a task writes its outputs first and its
-``status`` last, which makes a batch either fully recorded or pending again after a kill.
-Missing chunks read as the fill value (NaN / pending), so the template costs only metadata.
+one Dask task, so tasks never share a chunk.  Missing chunks read as the fill value (NaN /
+pending / empty text), so the template costs only metadata, and zarr writes no file for a
+chunk that holds only the fill value (an ``error`` chunk without failures).
+
+Integrity records (``study.zarr/.manifest/``, JSON, sorted keys, no time stamps: two runs of a
+study give byte-identical stores):
+
+``template.json``
+    size and sha256 of every file of the template (group and array metadata, the factor,
+    design-matrix and coordinate chunks), the batch size, and the chunk file name of each
+    batch variable.  :func:`create` writes it last, so a store without it is a template whose
+    creation was interrupted; no batch can have run before it exists.
+``<start>.json``, one per batch (``start`` its first sample)
+    size and sha256 of every chunk file the batch wrote (each output and history, ``error``,
+    ``status``), ``null`` for a chunk zarr did not write.  :func:`write_region` deletes the
+    batch's record, writes the outputs, ``error``, then ``status``, and writes the record last
+    (temporary file + ``os.replace``): the record is the batch's commit.
+
+Files, not a checksum variable: a record must be written after the chunks it describes, by the
+batch's writer alone and in one atomic step, which a zarr chunk write is not guaranteed to be on
+every store; and a JSON file can be read without zarr.  The directory name starts with a dot,
+so it cannot clash with a factor or output name and zarr readers skip it (zarr-python 3 warns
+about it only when a store is opened without its consolidated metadata).
+
+:func:`verify_store` checks a store against its records without decoding any chunk (blosc
+does not reject a truncated chunk: it decodes garbage).  A batch is trusted only if its record
+is readable and every file matches it; a damaged or unrecorded batch reads as pending and is
+recomputed on resume (:func:`reset_batch` removes its files first).  Damaged template files
+are rebuilt from the study definition, which determines them (:func:`repair_template`).
+
+A store written before these records existed has no ``.manifest`` and no ``integrity``
+attribute: it is read with a warning that it cannot be verified, and is not resumed.
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import secrets
 import subprocess
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import dask.array as da
@@ -27,6 +62,14 @@ from .spec import ERROR_CHARS, StudySpec, output_meta
 STORE = "study.zarr"
 PENDING, DONE, FAILED = 0, 1, -1
 ZARR_FORMAT = 2   # widest reader support (zarr-python 2 and 3, other languages)
+MANIFEST = ".manifest"
+TEMPLATE_RECORD = f"{MANIFEST}/template.json"
+RECORD_FORMAT = 1
+INTEGRITY = ("size and sha256 of every file in .manifest/: template.json (the template), "
+             "<first sample>.json (each batch, written last)")
+# Test hook: "template" makes create() stop halfway through writing the template files, as a
+# kill would; the test suite sets it, nothing else should.
+FAULT_ENV = "VBI_TEST_FAULT"
 
 
 def git_commit() -> str:
@@ -113,6 +156,7 @@ def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Data
         "git_commit": git_commit(),
         "notes": spec.notes,
         "history_note": "histories are linearly interpolated on a common time grid; NaN after a run ends",
+        "integrity": INTEGRITY,
     })
     return ds
 
@@ -125,35 +169,133 @@ def encoding(ds: xr.Dataset, batch: int) -> dict:
     return enc
 
 
-def create(path: Path, ds: xr.Dataset, batch: int) -> None:
-    """Write the template's metadata and the known variables (factors, design, coordinates)."""
-    ds.to_zarr(path, mode="w-", compute=False, consolidated=True, zarr_format=ZARR_FORMAT,
-               encoding=encoding(ds, batch))
+# ------------------------------------------------------------------------------ files
+def unique_tmp(path: Path) -> Path:
+    """A hidden temporary name next to ``path``, unique per process and call, so concurrent
+    writers of the same file never share one."""
+    return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
 
 
-def check_existing(path: Path, spec: StudySpec) -> np.ndarray | None:
-    """Status of an existing store of this study (None if there is none).
-
-    A store of a different study, or anything else at the path, stops the run untouched.
-    """
-    if not path.exists():
-        return None
+def replace_atomically(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a unique temporary file: a reader sees the old or the
+    new content, never part of it."""
+    tmp = unique_tmp(path)
     try:
-        group = zarr.open_group(str(path), mode="r", zarr_format=ZARR_FORMAT)
-        fingerprint = group.attrs.get("fingerprint")
-        status = np.asarray(group["status"][:])
-    except Exception as exc:  # noqa: BLE001 - any unreadable content is "not our store"
-        raise ConfigError(f"{path} exists but is not a readable vbi study store ({exc}); "
-                          "move it away or choose another run dir (hydra.run.dir=...)") from None
-    if fingerprint != spec.fingerprint:
-        other = group.attrs.get("study", "?")
-        raise ConfigError(
-            f"{path} holds a different study ({other!r}, fingerprint {fingerprint}) than this one "
-            f"({spec.name!r}, {spec.fingerprint}): its design, factors, outputs or base run differ. "
-            "Nothing was changed; run in another dir (hydra.run.dir=...) or delete the store to start over")
-    if status.size != spec.n_samples:
-        raise ConfigError(f"{path}: has {status.size} samples, this study has {spec.n_samples}")
-    return status
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def file_digest(path: Path) -> dict | None:
+    """``{"size", "sha256"}`` of a file, None if there is none."""
+    try:
+        with open(path, "rb") as fh:
+            sha = hashlib.file_digest(fh, "sha256").hexdigest()
+            return {"sha256": sha, "size": os.fstat(fh.fileno()).st_size}
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+
+
+def _bytes_digest(data: bytes) -> dict:
+    return {"sha256": hashlib.sha256(data).hexdigest(), "size": len(data)}
+
+
+def _dumps(record: dict) -> bytes:
+    return (json.dumps(record, sort_keys=True, indent=1) + "\n").encode()
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_bytes())
+    except (OSError, ValueError):
+        return None
+
+
+def _chunk_pattern(name: str, ndim: int, separator: str) -> str:
+    """File name of a batch's chunk of ``name``, ``{}`` standing for the chunk index (zarr 2
+    names chunk (i, 0, 0) ``i.0.0``)."""
+    return f"{name}/" + separator.join(["{}"] + ["0"] * (ndim - 1))
+
+
+def _is_metadata(key: str) -> bool:
+    return key.rsplit("/", 1)[-1].startswith(".z")
+
+
+# --------------------------------------------------------------------------- template
+def render_template(ds: xr.Dataset, batch: int) -> dict[str, bytes]:
+    """Every file of the store's template, with its record (``.manifest/template.json``),
+    rendered in memory: creating and repairing a store write the same bytes."""
+    mem: dict = {}
+    ds.to_zarr(mem, mode="w-", compute=False, consolidated=True, zarr_format=ZARR_FORMAT,
+               encoding=encoding(ds, batch))
+    files = {k: v.to_bytes() if hasattr(v, "to_bytes") else bytes(v) for k, v in mem.items()}
+    lazy = [name for name, var in ds.data_vars.items() if isinstance(var.data, da.Array)]
+    chunks = {name: _chunk_pattern(name, ds[name].ndim,
+                                   json.loads(files[f"{name}/.zarray"]).get("dimension_separator", "."))
+              for name in lazy}
+    record = {"format": RECORD_FORMAT, "study": ds.attrs["study"], "fingerprint": ds.attrs["fingerprint"],
+              "n_samples": int(ds.sizes["sample"]), "batch_size": int(batch), "batch_chunks": chunks,
+              "files": {k: _bytes_digest(v) for k, v in files.items()}}
+    files[TEMPLATE_RECORD] = _dumps(record)
+    return files
+
+
+def create(path: Path, ds: xr.Dataset, batch: int) -> None:
+    """Write the template: metadata, the known variables (factors, design, coordinates), and
+    last its record."""
+    files = render_template(ds, batch)
+    path.mkdir()
+    (path / MANIFEST).mkdir()    # marks the directory as a vbi store from the first write on
+    # data before metadata: an interrupted template is not even a readable zarr group
+    keys = sorted((k for k in files if k != TEMPLATE_RECORD), key=lambda k: (_is_metadata(k), k))
+    for j, key in enumerate(keys):
+        if j == len(keys) // 2 and os.environ.get(FAULT_ENV) == "template":
+            raise RuntimeError(f"{FAULT_ENV}=template: creation of {path} stopped after {j} of {len(keys)} files")
+        target = path / key
+        target.parent.mkdir(exist_ok=True)
+        target.write_bytes(files[key])
+    replace_atomically(path / TEMPLATE_RECORD, files[TEMPLATE_RECORD])
+
+
+def repair_template(path: Path, ds: xr.Dataset, batch: int, report: VerifyReport) -> list[str]:
+    """Rewrite the template files that fail verification (all of them if the template record
+    is missing) from the study definition; return the files rewritten.
+
+    The record is removed first and written last: an interrupted repair leaves a store that
+    reads as incomplete, and the next run repairs it again.
+    """
+    files = render_template(ds, batch)
+    fresh = json.loads(files[TEMPLATE_RECORD])
+    if report.template_record is None:
+        targets, record = [k for k in files if k != TEMPLATE_RECORD], fresh
+    else:
+        targets, record = list(report.template_bad), report.template_record
+        lost = [k for k in targets if k not in files]
+        if lost:
+            raise ConfigError(f"{path}: template files {lost} are not part of this study's template "
+                              "(written by another vbi version?): move the store away to recompute it")
+        record["files"].update({k: fresh["files"][k] for k in targets})
+    (path / MANIFEST).mkdir(parents=True, exist_ok=True)
+    (path / TEMPLATE_RECORD).unlink(missing_ok=True)
+    rewritten = []
+    for key in sorted(targets, key=lambda k: (_is_metadata(k), k)):
+        target = path / key
+        if file_digest(target) != fresh["files"][key]:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            replace_atomically(target, files[key])
+            rewritten.append(key)
+    # temporaries of interrupted writes (zarr's *.partial, ours .*.tmp): no batch is running
+    for stray in [*path.rglob("*.partial"), *path.rglob(".*.tmp")]:
+        stray.unlink(missing_ok=True)
+    replace_atomically(path / TEMPLATE_RECORD, _dumps(record))
+    return rewritten
+
+
+# ---------------------------------------------------------------------------- batches
+def batch_record(path: Path, start: int) -> Path:
+    return path / MANIFEST / f"{start}.json"
 
 
 def read_region(path: Path, names: list[str], start: int, stop: int) -> dict[str, np.ndarray]:
@@ -163,10 +305,244 @@ def read_region(path: Path, names: list[str], start: int, stop: int) -> dict[str
 
 def write_region(path: Path, start: int, arrays: dict[str, np.ndarray], status: np.ndarray,
                  errors: np.ndarray) -> None:
-    """Write one batch: outputs and errors first, ``status`` last (the commit of the batch)."""
+    """Write one batch: outputs and errors first, ``status``, then the batch's record (its
+    commit: sizes and sha256 of the chunk files just written)."""
     group = zarr.open_group(str(path), mode="r+", zarr_format=ZARR_FORMAT)
+    record = batch_record(path, start)
+    # uncommitted while rewriting: an interrupted rewrite reads as pending, not as damaged
+    record.unlink(missing_ok=True)
     stop = start + status.size
     for name, arr in arrays.items():
         group[name][start:stop] = arr
     group["error"][start:stop] = errors
     group["status"][start:stop] = status
+    files = {}
+    for name in [*arrays, "error", "status"]:
+        arr = group[name]
+        key = _chunk_pattern(name, arr.ndim, arr.metadata.dimension_separator).format(start // arr.chunks[0])
+        files[key] = file_digest(path / key)
+    replace_atomically(record, _dumps({"format": RECORD_FORMAT, "start": int(start), "stop": int(stop),
+                                       "files": files}))
+
+
+def reset_batch(path: Path, start: int, report: VerifyReport) -> None:
+    """Make a batch pending: remove its record, its chunk files and temporaries of interrupted
+    writes, so that its recomputation writes the same files as a first run (zarr would merge
+    a partial last chunk with what it finds)."""
+    batch_record(path, start).unlink(missing_ok=True)
+    index = start // report.batch_size
+    for pattern in report.template_record["batch_chunks"].values():
+        chunk = path / pattern.format(index)
+        chunk.unlink(missing_ok=True)
+        for stray in chunk.parent.glob(f"{index}.*.partial"):
+            stray.unlink(missing_ok=True)
+    for stray in (path / MANIFEST).glob(f".{start}.json.*.tmp"):
+        stray.unlink(missing_ok=True)
+
+
+# ---------------------------------------------------------------------- verification
+def _compare(path: Path, want: dict | None) -> str | None:
+    """What is wrong with a file against its recorded digest (None: nothing)."""
+    got = file_digest(path)
+    if want is None:
+        return None if got is None else "unexpected (the batch wrote no such chunk)"
+    if got is None:
+        return "missing"
+    if got == want:
+        return None
+    if got["size"] < want["size"]:
+        return f"truncated ({got['size']} of {want['size']} bytes)"
+    if got["size"] != want["size"]:
+        return f"altered ({got['size']} bytes, {want['size']} recorded)"
+    return "altered (sha256 differs)"
+
+
+def _valid_digest(d) -> bool:
+    return d is None or (isinstance(d, dict) and set(d) == {"sha256", "size"})
+
+
+def _valid_template_record(r) -> bool:
+    return (isinstance(r, dict) and r.get("format") == RECORD_FORMAT
+            and isinstance(r.get("n_samples"), int) and isinstance(r.get("batch_size"), int) and r["batch_size"] > 0
+            and isinstance(r.get("batch_chunks"), dict) and isinstance(r.get("files"), dict)
+            and all(_valid_digest(d) for d in r["files"].values()))
+
+
+@dataclass(eq=False)
+class VerifyReport:
+    """What :func:`verify_store` found.
+
+    Attributes
+    ----------
+    state : ``absent`` (no store), ``foreign`` (not a vbi store), ``other`` (another study),
+        ``legacy`` (written without records), ``incomplete`` (no template record: creation
+        interrupted) or ``checked`` (records read; see the fields below).
+    template_bad : template file -> what is wrong with it.
+    committed : first samples of the batches whose files all match their records.
+    damaged : first sample of a batch -> {file: what is wrong}.
+    unrecorded : first samples of batches with chunk files but no record (an interrupted
+        write, or a lost record): not trusted.
+    status : per-sample status counting committed batches only (the others read as pending);
+        None if it could not be read.
+    """
+
+    path: Path
+    state: str
+    message: str = ""
+    study: str | None = None
+    fingerprint: str | None = None
+    n_samples: int = 0
+    batch_size: int = 0
+    template_files: int = 0
+    template_bad: dict[str, str] = field(default_factory=dict)
+    template_record: dict | None = None
+    committed: tuple[int, ...] = ()
+    damaged: dict[int, dict[str, str]] = field(default_factory=dict)
+    unrecorded: tuple[int, ...] = ()
+    status: np.ndarray | None = None
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """The template and every batch with data on disk match their records."""
+        return self.state == "checked" and not self.template_bad and not self.damaged and not self.unrecorded
+
+    @property
+    def complete(self) -> bool:
+        """Verified, and every sample done."""
+        return self.ok and self.status is not None and bool(np.all(self.status == DONE))
+
+    @property
+    def n_batches(self) -> int:
+        return -(-self.n_samples // self.batch_size) if self.batch_size else 0
+
+    def batches(self, start: int) -> str:
+        return f"samples {start}-{min(start + self.batch_size, self.n_samples) - 1}"
+
+    def untrusted(self) -> list[int]:
+        """First samples of the batches that read as pending although data of them is on disk."""
+        return sorted([*self.damaged, *self.unrecorded])
+
+    def summary(self, limit: int = 20) -> str:
+        """Plain text: the verdict, then one line per damaged file or batch (at most ``limit``)."""
+        if self.state != "checked":
+            return self.message
+        head = (f"{self.path}: verified" if self.ok else f"{self.path}: NOT verified") + (
+            f" (sha256, {self.seconds:.2f} s): template {self.template_files} files"
+            f"{', ' + str(len(self.template_bad)) + ' damaged' if self.template_bad else ' intact'}; "
+            f"{len(self.committed)} of {self.n_batches} batches committed and intact")
+        if self.status is not None:
+            head += (f"; {int(np.sum(self.status == DONE))}/{self.n_samples} samples done, "
+                     f"{int(np.sum(self.status == FAILED))} failed")
+        lines = [f"  template file {k}: {v}" for k, v in sorted(self.template_bad.items())]
+        lines += [f"  damaged batch, {self.batches(s)}: " + ", ".join(f"{k} {v}" for k, v in probs.items())
+                  for s, probs in sorted(self.damaged.items())]
+        if self.unrecorded:
+            lines.append(f"  {len(self.unrecorded)} batches hold data but no record (interrupted write or "
+                         f"lost record), not trusted: " + ", ".join(map(self.batches, self.unrecorded[:limit])))
+        if len(lines) > limit:
+            lines = [*lines[:limit], f"  ... and {len(lines) - limit} more"]
+        if not self.ok:
+            lines.append("  rerun the study (the same command) to recompute or rebuild what is listed")
+        return "\n".join([head, *lines])
+
+
+def store_path(path: str | Path) -> Path:
+    """``study.zarr`` itself, given it or its run dir."""
+    p = Path(path)
+    return p / STORE if p.name != STORE and (p / STORE).exists() else p
+
+
+def verify_store(path: str | Path, spec: StudySpec | None = None) -> VerifyReport:
+    """Check a study store against its integrity records; nothing is changed.
+
+    Parameters
+    ----------
+    path : the store (``study.zarr``) or its run dir.
+    spec : the study it must hold (fingerprint and size); None: any study.
+
+    Returns
+    -------
+    VerifyReport : ``ok`` if the template and every batch with data on disk match their
+        records, ``complete`` if moreover every sample is done.
+    """
+    t0 = time.perf_counter()
+    p = store_path(path)
+    if not p.exists():
+        return VerifyReport(p, "absent", f"{p}: no study store there")
+    attrs = _read_json(p / ".zattrs")
+    attrs = attrs if isinstance(attrs, dict) else {}
+    record = _read_json(p / TEMPLATE_RECORD)
+    record = record if _valid_template_record(record) else None
+    ours = (p / MANIFEST).is_dir() or "integrity" in attrs
+    fingerprint = record["fingerprint"] if record else attrs.get("fingerprint")
+    study = record["study"] if record else attrs.get("study")
+    base = dict(path=p, study=study, fingerprint=fingerprint)
+    if spec is not None and fingerprint is not None and fingerprint != spec.fingerprint:
+        return VerifyReport(state="other", message=(
+            f"{p} holds a different study ({study!r}, fingerprint {fingerprint}) than this one "
+            f"({spec.name!r}, {spec.fingerprint}): its design, factors, outputs or base run differ. "
+            "Nothing was changed; run in another dir (hydra.run.dir=...) or delete the store to start over"), **base)
+    if not ours:
+        if fingerprint is None:
+            return VerifyReport(state="foreign", message=(
+                f"{p} exists but is not a readable vbi study store; move it away or choose another run dir "
+                "(hydra.run.dir=...)"), **base)
+        return VerifyReport(state="legacy", batch_size=int(attrs.get("batch_size") or 0),
+                            n_samples=int(attrs.get("n_samples") or 0), message=(
+            f"{p} was written by a vbi without integrity records (no {MANIFEST}/): its data can be read "
+            "(vbi.open_study warns) but not verified, so it is neither resumed nor analysed. Move it away "
+            "(or delete it) to recompute the study in this run dir"), **base)
+    if record is None:
+        return VerifyReport(state="incomplete", batch_size=int(attrs.get("batch_size") or 0),
+                            n_samples=int(attrs.get("n_samples") or 0), message=(
+            f"{p}: incomplete store: no readable {TEMPLATE_RECORD} (its creation was interrupted, or the "
+            "record was lost); running the study again rebuilds the template and recomputes what cannot "
+            "be verified"), **base)
+    n, b = record["n_samples"], record["batch_size"]
+    if spec is not None and n != spec.n_samples:
+        return VerifyReport(state="other", message=f"{p}: has {n} samples, this study has {spec.n_samples}",
+                            **base)
+    rep = VerifyReport(state="checked", n_samples=n, batch_size=b, template_files=len(record["files"]),
+                       template_record=record, **base)
+    rep.template_bad = {k: prob for k, want in sorted(record["files"].items()) if (prob := _compare(p / k, want))}
+    patterns = record["batch_chunks"]
+    committed, unrecorded = [], []
+    for start in range(0, n, b):
+        stop = min(start + b, n)
+        expected = {pat.format(start // b) for pat in patterns.values()}
+        rp = batch_record(p, start)
+        if not rp.exists():
+            if any((p / k).exists() for k in expected):
+                unrecorded.append(start)
+            continue
+        rec = _read_json(rp)
+        if not (isinstance(rec, dict) and rec.get("format") == RECORD_FORMAT and rec.get("start") == start
+                and rec.get("stop") == stop and isinstance(rec.get("files"), dict) and set(rec["files"]) == expected
+                and all(_valid_digest(d) for d in rec["files"].values())):
+            rep.damaged[start] = {f"{MANIFEST}/{start}.json": "unreadable or not this batch's record"}
+            continue
+        probs = {k: prob for k, want in sorted(rec["files"].items()) if (prob := _compare(p / k, want))}
+        if probs:
+            rep.damaged[start] = probs
+        else:
+            committed.append(start)
+    rep.committed, rep.unrecorded = tuple(committed), tuple(unrecorded)
+    rep.status = _committed_status(p, n, b, committed)
+    rep.seconds = time.perf_counter() - t0
+    return rep
+
+
+def _committed_status(p: Path, n: int, b: int, committed: list[int]) -> np.ndarray | None:
+    status = np.full(n, PENDING, dtype=np.int8)
+    if not committed:
+        return status
+    try:
+        arr = zarr.open_group(str(p), mode="r", zarr_format=ZARR_FORMAT)["status"]
+        if len(committed) == -(-n // b):
+            return np.asarray(arr[:], dtype=np.int8)
+        for start in committed:     # only verified chunks are decoded
+            status[start:start + b] = arr[start:start + b]
+    except Exception:  # noqa: BLE001 - damaged metadata: the caller sees it in template_bad
+        return None
+    return status
