@@ -32,12 +32,12 @@ from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_mode
 from .store import (
     DONE,
     FAILED,
-    PENDING,
     STORE,
     VerifyReport,
     create,
     factor_columns,
     history_coords,
+    masked_store,
     read_region,
     repair_template,
     reset_batch,
@@ -378,27 +378,16 @@ def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
                           "verified", UserWarning, stacklevel=3)
         elif report.state != "checked" or report.template_bad:
             raise ConfigError(report.summary())
-    ds = xr.open_zarr(p, consolidated=True)
-    ident = json.loads(ds.attrs.get("study_config", "{}"))
-    factors = [f["name"] for f in ident.get("factors", [])]
+    untrusted = report.untrusted() if report is not None and report.state == "checked" else []
+    if untrusted:
+        warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
+                      stacklevel=3)
+    ds = xr.open_zarr(masked_store(p, report) if untrusted else p, consolidated=True)
+    factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
     ds = ds.set_coords([f for f in factors if f in ds.data_vars])
     for var in ds.variables.values():
         if set(var.dims) <= {"sample", "parameter"}:
             var.load()
-    if report is None or report.state != "checked":
-        return ds
-    ds.attrs["verification"] = report.summary().splitlines()[0]
-    untrusted = report.untrusted()
-    if untrusted:
-        warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
-                      stacklevel=3)
-        keep = np.ones(ds.sizes["sample"], dtype=bool)
-        for start in untrusted:
-            keep[start:start + report.batch_size] = False
-        status, error = ds.status.values.copy(), ds.error.values.copy()
-        status[~keep], error[~keep] = PENDING, ""
-        ds["status"], ds["error"] = ds.status.copy(data=status), ds.error.copy(data=error)
-        mask = xr.DataArray(keep, dims="sample")
-        for name in [*ident.get("outputs", []), *ident.get("histories", [])]:
-            ds[name] = ds[name].where(mask).assign_attrs(ds[name].attrs)
+    if report is not None and report.state == "checked":
+        ds.attrs["verification"] = report.summary().splitlines()[0]
     return ds

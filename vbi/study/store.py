@@ -340,6 +340,38 @@ def reset_batch(path: Path, start: int, report: VerifyReport) -> None:
         stray.unlink(missing_ok=True)
 
 
+class MaskedStore(zarr.storage.WrapperStore):
+    """A read-only view of a store in which the ``hidden`` files read as absent, that is as
+    their fill value (NaN, pending, empty text): untrusted chunks are never decoded."""
+
+    def __init__(self, store, hidden=frozenset()):
+        super().__init__(store)
+        self._hidden = frozenset(hidden)
+
+    def _with_store(self, store):
+        return type(self)(store, self._hidden)
+
+    async def get(self, key, prototype, byte_range=None):
+        return None if key in self._hidden else await self._store.get(key, prototype, byte_range)
+
+    async def get_partial_values(self, prototype, key_ranges):
+        return [await self.get(key, prototype, byte_range) for key, byte_range in key_ranges]
+
+    async def exists(self, key):
+        return key not in self._hidden and await self._store.exists(key)
+
+    async def _get_many(self, requests):
+        for key, prototype, byte_range in requests:
+            yield key, await self.get(key, prototype, byte_range)
+
+
+def masked_store(path: Path, report: VerifyReport) -> MaskedStore:
+    """The store with the chunk files of every untrusted batch hidden."""
+    patterns = report.template_record["batch_chunks"].values()
+    hidden = {pat.format(start // report.batch_size) for start in report.untrusted() for pat in patterns}
+    return MaskedStore(zarr.storage.LocalStore(str(path), read_only=True), hidden)
+
+
 # ---------------------------------------------------------------------- verification
 def _compare(path: Path, want: dict | None) -> str | None:
     """What is wrong with a file against its recorded digest (None: nothing)."""
