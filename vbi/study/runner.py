@@ -204,7 +204,7 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
         return report
     X = design_sample(spec.design, list(spec.factors), spec.n, spec.seed, second_order=spec.second_order,
                       morris_levels=spec.morris_levels)
-    report = verify_store(path, spec)                   # raises below before anything is written
+    report = verify_store(path, spec)                   # changes nothing: a refusal leaves it as it was
     if report.state in ("foreign", "other", "legacy"):
         raise ConfigError(report.message)
     if report.batch_size and report.batch_size != spec.batch_size:
@@ -245,7 +245,7 @@ def _repair(spec: StudySpec, path: Path, X: np.ndarray, grid, report: VerifyRepo
         log.warning("%s: rebuilding the template (%s)", path, what)
         rewritten = repair_template(path, template(spec, X, grid), spec.batch_size, report)
         log.warning("%s: template rebuilt, %d files rewritten%s", path, len(rewritten),
-                    f": {', '.join(rewritten[:20])}" if len(rewritten) <= 20 else "")
+                    f": {', '.join(rewritten)}" if len(rewritten) <= 20 else "")
         report = verify_store(path, spec)
         if report.state != "checked" or report.template_bad:
             raise ConfigError(f"{path}: the template could not be rebuilt:\n{report.summary()}")

@@ -22,17 +22,20 @@ study give byte-identical stores):
     batch's record, writes the outputs, ``error``, then ``status``, and writes the record last
     (temporary file + ``os.replace``): the record is the batch's commit.
 
-Files, not a checksum variable: a record must be written after the chunks it describes, by the
-batch's writer alone and in one atomic step, which a zarr chunk write is not guaranteed to be on
-every store; and a JSON file can be read without zarr.  The directory name starts with a dot,
-so it cannot clash with a factor or output name and zarr readers skip it (zarr-python 3 warns
-about it only when a store is opened without its consolidated metadata).
+Files rather than a checksum variable: a variable's chunk would itself need a checksum, and
+would show in every view of the dataset; a record is outside the dataset, written in one
+atomic rename by the batch's writer alone, and readable without zarr.  The directory name
+starts with a dot, so it cannot clash with a factor or output name, and zarr readers skip it
+(zarr-python 3 warns about it only when a store is opened without its consolidated metadata).
+The template is rendered in memory (:func:`render_template`) and written file by file, so that
+creating and repairing a store write the same bytes.
 
 :func:`verify_store` checks a store against its records without decoding any chunk (blosc
 does not reject a truncated chunk: it decodes garbage).  A batch is trusted only if its record
-is readable and every file matches it; a damaged or unrecorded batch reads as pending and is
-recomputed on resume (:func:`reset_batch` removes its files first).  Damaged template files
-are rebuilt from the study definition, which determines them (:func:`repair_template`).
+is readable and every file matches it.  A damaged or unrecorded batch reads as pending: on
+resume it is recomputed (:func:`reset_batch` removes its files first), and
+:func:`masked_store` hides its chunks from readers.  Damaged template files are rebuilt from
+the study definition, which determines them (:func:`repair_template`).
 
 A store written before these records existed has no ``.manifest`` and no ``integrity``
 attribute: it is read with a warning that it cannot be verified, and is not resumed.
@@ -295,6 +298,7 @@ def repair_template(path: Path, ds: xr.Dataset, batch: int, report: VerifyReport
 
 # ---------------------------------------------------------------------------- batches
 def batch_record(path: Path, start: int) -> Path:
+    """The record of the batch that starts at sample ``start``."""
     return path / MANIFEST / f"{start}.json"
 
 
