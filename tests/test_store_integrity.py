@@ -143,6 +143,21 @@ def test_lost_batch_record_is_not_trusted(rail_ref, rail_copy, dask_cluster, cap
     _assert_same_run(rail_copy, rail_ref)
 
 
+def test_write_killed_before_any_chunk_was_in_place(rail_ref, rail_copy, dask_cluster, caplog):
+    """Only temporaries are left: zarr's ``<i>.<hex>.partial`` and the record's ``.tmp``."""
+    store = rail_copy / STORE
+    (store / MANIFEST / "16.json").unlink()
+    for name in [*OUTPUTS, "status"]:
+        (store / name / "2").unlink()
+    (store / "daf" / "2.5d41402abc4b2a76.partial").write_bytes(b"\x02\x01\x21")
+    (store / MANIFEST / ".16.json.4242-0badf00d.tmp").write_text('{"fo')
+    rep = verify_store(store)
+    assert rep.unrecorded == (16,) and not rep.ok
+    text = _rerun(dask_cluster, rail_copy, caplog)
+    assert "recomputed: samples 16-23" in text
+    _assert_same_run(rail_copy, rail_ref)
+
+
 def test_lost_manifest_directory_recomputes_everything(rail_ref, rail_copy, dask_cluster, caplog):
     shutil.rmtree(rail_copy / STORE / MANIFEST)
     rep = verify_store(rail_copy)

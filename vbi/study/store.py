@@ -48,6 +48,7 @@ import os
 import secrets
 import subprocess
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -543,13 +544,14 @@ def verify_store(path: str | Path, spec: StudySpec | None = None) -> VerifyRepor
                        template_record=record, **base)
     rep.template_bad = {k: prob for k, want in sorted(record["files"].items()) if (prob := _compare(p / k, want))}
     patterns = record["batch_chunks"]
+    interrupted = _interrupted_writes(p, patterns, b)
     committed, unrecorded = [], []
     for start in range(0, n, b):
         stop = min(start + b, n)
         expected = {pat.format(start // b) for pat in patterns.values()}
         rp = batch_record(p, start)
         if not rp.exists():
-            if any((p / k).exists() for k in expected):
+            if start // b in interrupted or any((p / k).exists() for k in expected):
                 unrecorded.append(start)
             continue
         rec = _read_json(rp)
@@ -567,6 +569,22 @@ def verify_store(path: str | Path, spec: StudySpec | None = None) -> VerifyRepor
     rep.status = _committed_status(p, n, b, committed)
     rep.seconds = time.perf_counter() - t0
     return rep
+
+
+def _interrupted_writes(p: Path, patterns: dict[str, str], b: int) -> set[int]:
+    """Chunk indices with temporaries of an interrupted write (zarr's ``<i>.<hex>.partial``,
+    ours ``.<start>.json.<pid>-<hex>.tmp``): a kill before any chunk file of a batch was in
+    place leaves only these."""
+    found = set()
+    for d in {pat.split("/", 1)[0] for pat in patterns.values()}:
+        with os.scandir(p / d) if (p / d).is_dir() else nullcontext([]) as entries:
+            found |= {int(head) for e in entries if e.name.endswith(".partial")
+                      and (head := e.name.split(".", 1)[0]).isdigit()}
+    if (p / MANIFEST).is_dir():
+        with os.scandir(p / MANIFEST) as entries:
+            found |= {int(head) // b for e in entries if e.name.endswith(".tmp")
+                      and (head := e.name[1:].split(".", 1)[0]).isdigit()}
+    return found
 
 
 def _committed_status(p: Path, n: int, b: int, committed: list[int]) -> np.ndarray | None:
