@@ -153,3 +153,38 @@ def test_a_study_file_by_path_and_a_shadowing_notice(studies, tmp_path, caplog, 
     with caplog.at_level("WARNING", logger="vbi.study"):
         spec = load_study(compose_study("thesis_speed"))
     assert spec.n_samples == 4 and "it shadows" in caplog.text and "vbi/studies/thesis_speed.yaml" in caplog.text
+
+
+SMALL = """\
+# @package _global_
+defaults:
+  - override /vehicle: sprung_mass
+study:
+  design: grid
+  factors:
+    speed_kmh: {key: speed_kmh, levels: [100.0, 150.0]}
+  outputs: [daf]
+  workers: 1
+  progress: false
+  report: false
+"""
+
+
+def test_vbi_study_verify_checks_without_changing_anything(cli, studies, tmp_path):
+    name = studies("small", SMALL)
+    d = tmp_path / "run"
+    code, out, err = cli(study_entry, f"study={name}", "study.verify=true", f"hydra.run.dir={d}")
+    assert code == 2 and "no study store" in err.lower() and not d.exists()
+    code, out, err = cli(study_entry, f"study={name}", f"hydra.run.dir={d}")
+    assert code == 0, err
+    before = _digest(d / "study.zarr")
+    code, out, err = cli(study_entry, f"study={name}", "study.verify=true", f"hydra.run.dir={d}")
+    assert code == 0 and "verified" in out and "2/2 samples done" in out
+    chunk = d / "study.zarr" / "daf" / "0"
+    chunk.write_bytes(chunk.read_bytes()[:5])
+    damaged = _digest(d / "study.zarr")
+    code, out, err = cli(study_entry, f"study={name}", "study.verify=true", f"hydra.run.dir={d}")
+    assert code == 2 and "NOT verified" in err and "daf/0" in err and "truncated" in err
+    assert _digest(d / "study.zarr") == damaged                 # verification repairs nothing
+    code, out, err = cli(study_entry, f"study={name}", f"hydra.run.dir={d}")   # a rerun repairs
+    assert code == 0 and _digest(d / "study.zarr") == before

@@ -173,6 +173,8 @@ def _study(cfg: DictConfig) -> None:
     from .study.store import STORE, read_region
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
+    if cfg.study.get("verify"):
+        _verify_study(cfg, run_dir)
     try:
         with exclusive(run_dir, "vbi-study"):
             spec = load_study(cfg)
@@ -195,6 +197,22 @@ def _study(cfg: DictConfig) -> None:
               "again to resume", file=sys.stderr)
         sys.exit(130)
     log.info("\n".join(lines))
+
+
+def _verify_study(cfg: DictConfig, run_dir: Path) -> None:
+    """``study.verify=true``: check the run dir's store against its records, change nothing;
+    exit 0 if it verifies, 2 if not."""
+    from .study import load_study
+    from .study.store import STORE, verify_store
+
+    try:
+        report = verify_store(run_dir / STORE, load_study(cfg))
+    except ConfigError as exc:
+        _fail_in_run_dir("vbi-study", exc, run_dir, STORE)
+    if not report.ok:
+        _fail_in_run_dir("vbi-study", ConfigError(report.summary()), run_dir, STORE)
+    print(report.summary())
+    sys.exit(0)
 
 
 def study() -> None:
