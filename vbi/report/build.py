@@ -258,7 +258,7 @@ def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            ds = open_study(run_dir)
+            ds = open_study(run_dir, verify=False)   # structure first: a foreign store is named as such
         except json.JSONDecodeError:
             raise ConfigError(f"{store}: its attribute 'study_config' is not JSON (the identity of a vbi "
                               "study)") from None
@@ -268,6 +268,7 @@ def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict]:
             why = f"no {exc.args[0]} in it; vbi writes consolidated zarr stores" if bare else _brief(exc)
             raise ConfigError(f"{store}: not a readable zarr store ({why})") from None
         ident, base = _check_study(ds, store)
+        ds = open_study(run_dir)    # then integrity: batches that do not verify read as pending
         try:
             ds = ds.load()
         except Exception as exc:  # noqa: BLE001 - a damaged chunk fails only when it is read
