@@ -8,7 +8,10 @@ rigid ground plus the irregularity.  The rigid-contact constraint is
 
     u_wheel = W^b(x)^T q + r(x)        (all positive downward)
 
-and the contact gap reported in the results is ``u_wheel - W^b(x)^T q - r(x)``.
+and the contact gap reported in the results is ``u_wheel - (W^b(x)^T q + r(x))``.
+
+:func:`fill_rows` forms the rows at one step and :func:`wheel_state` the wheel displacement,
+velocity and acceleration the constraint implies; every solver uses these two compiled helpers.
 """
 from __future__ import annotations
 
@@ -58,6 +61,32 @@ def fill_rows(B, elem_k, N_k, W, W1, W2):
 
 
 @njit(cache=True)
+def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, u_out, v_out, a_out):
+    """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile at
+    time step ``k``, written into ``u_out, v_out, a_out`` (n_w,):
+
+        u_w = W^T q + r,   u_w' = W^T q' + v W'^T q + v r',
+        u_w'' = W^T q'' + 2 v W'^T q' + v^2 W''^T q + v^2 r''
+
+    ``W, W1, W2`` (n_q, n_w) as from :func:`fill_rows` for step ``k``; ``r`` the (n_t, n_w, 3)
+    irregularity table of :class:`ContactGeometry` (indexed here: a row view per call would cost
+    reference counting in the time loops); ``v`` the speed.
+    """
+    n_q, n_w = W.shape
+    for m in range(n_w):
+        w0 = 0.0
+        wv = 0.0
+        wa = 0.0
+        for j in range(n_q):
+            w0 += W[j, m] * q[j]
+            wv += W[j, m] * qd[j] + v * W1[j, m] * q[j]
+            wa += W[j, m] * qdd[j] + 2 * v * W1[j, m] * qd[j] + v * v * W2[j, m] * q[j]
+        u_out[m] = w0 + r[k, m, 0]
+        v_out[m] = wv + v * r[k, m, 1]
+        a_out[m] = wa + v * v * r[k, m, 2]
+
+
+@njit(cache=True)
 def wheel_kinematics(B, elem, N, r, speed, Q, Qd, Qdd):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile."""
     n_t, n_w = elem.shape
@@ -68,10 +97,7 @@ def wheel_kinematics(B, elem, N, r, speed, Q, Qd, Qdd):
     uw = np.empty((n_t, n_w))
     vw = np.empty((n_t, n_w))
     aw = np.empty((n_t, n_w))
-    v = speed
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        uw[k] = W.T @ Q[k] + r[k, :, 0]
-        vw[k] = W.T @ Qd[k] + v * (W1.T @ Q[k]) + v * r[k, :, 1]
-        aw[k] = W.T @ Qdd[k] + 2 * v * (W1.T @ Qd[k]) + v * v * (W2.T @ Q[k]) + v * v * r[k, :, 2]
+        wheel_state(W, W1, W2, Q[k], Qd[k], Qdd[k], r, k, speed, uw[k], vw[k], aw[k])
     return uw, vw, aw
