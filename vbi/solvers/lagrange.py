@@ -25,11 +25,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import fill_rows
+from ..contact import fill_rows, wheel_state
 from ..newmark import advance_into, effective_matrix, effective_rhs_into
 from . import Histories
 
 
+# the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
 @njit(cache=True, inline="always")
 def _matvec(A, x, out):
     for i in range(A.shape[0]):
@@ -80,7 +81,14 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     Qdd = np.zeros((n_t, n_q))
     LAM = np.empty((n_t, n_w))
     GAP = np.zeros((n_t, n_w))
-    U[0], Ud[0], Udd[0], Qdd[0], LAM[0] = u0, v0, acc0, qdd0, lam0
+    for i in range(n_v):
+        U[0, i] = u0[i]
+        Ud[0, i] = v0[i]
+        Udd[0, i] = acc0[i]
+    for i in range(n_q):
+        Qdd[0, i] = qdd0[i]
+    for m in range(n_w):
+        LAM[0, m] = lam0[m]
     W = np.zeros((n_q, n_w))
     W1 = np.zeros((n_q, n_w))
     W2 = np.zeros((n_q, n_w))
@@ -90,6 +98,7 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     lam = np.zeros(n_w)
     hv, cv, Fv, uvt = np.zeros(n_v), np.zeros(n_v), np.zeros(n_v), np.zeros(n_v)
     hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
+    uw, vw, aw = np.zeros(n_w), np.zeros(n_w), np.zeros(n_w)
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
@@ -131,19 +140,13 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
                 s += Y[i, m] * lam[m]
             q1[i] = s
         advance_into(a, q1, Q[k], Qd[k], Qdd[k], qd1, qdd1)
+        # project the wheel velocity and acceleration onto the constraint (module docstring)
+        wheel_state(W, W1, W2, q1, qd1, qdd1, r, k + 1, v, uw, vw, aw)
         for m in range(n_w):
-            # project the wheel velocity and acceleration onto the constraint (module docstring)
-            w0 = 0.0
-            wv = 0.0
-            wa = 0.0
-            for j in range(n_q):
-                w0 += W[j, m] * q1[j]
-                wv += W[j, m] * qd1[j] + v * W1[j, m] * q1[j]
-                wa += W[j, m] * qdd1[j] + 2 * v * W1[j, m] * qd1[j] + v * v * W2[j, m] * q1[j]
             d = wdofs[m]
-            ud1[d] = wv + v * r[k + 1, m, 1]
-            udd1[d] = wa + v * v * r[k + 1, m, 2]
-            GAP[k + 1, m] = u1[d] - w0 - r[k + 1, m, 0]
+            ud1[d] = vw[m]
+            udd1[d] = aw[m]
+            GAP[k + 1, m] = u1[d] - uw[m]
         # contact force from the wheel equations with the projected kinematics: the multiplier
         # itself carries the index-3 step-to-step noise of the trapezoidal rule
         for m in range(n_w):
@@ -155,12 +158,17 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     return Q, Qdd, U, Udd, LAM, GAP
 
 
+# the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
+# check whether they are compiled or cached
+KERNELS = (effective_matrix, _loop, fill_rows, wheel_state)
+
+
 def solve(system) -> Histories:
     """Solve the interaction with localized Lagrange multipliers."""
     a = system.newmark
     veh, br, geo = system.vehicle, system.bridge, system.geo
     Mv, Cv, Kv = veh.M, veh.C, veh.K
-    w = veh.contact_dofs
+    w = np.ascontiguousarray(veh.contact_dofs, dtype=np.int64)
     Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
@@ -168,7 +176,7 @@ def solve(system) -> Histories:
     lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
-    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
-                                     br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0,
-                                     qdd0, lam0)
+    Q, Qdd, U, Udd, LAM, GAP = _loop(a, float(system.speed), Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load,
+                                     br.M, br.C, Kbinv, br.B, geo.elem, geo.N, geo.r, system.u0, system.v0,
+                                     system.a0, qdd0, lam0)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
