@@ -20,54 +20,59 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import fill_rows
-from ..newmark import advance, effective_matrix, effective_rhs
+from ..contact import fill_rows, wheel_state
+from ..newmark import STEP_KERNELS, initial_acceleration, step_varying
 from . import Histories
 
 
 @njit(cache=True)
-def _blocks(A, n_u):
-    """Contiguous upper/wheel partitions of a vehicle matrix (split once, not per step)."""
-    return (np.ascontiguousarray(A[:n_u, :n_u]), np.ascontiguousarray(A[:n_u, n_u:]),
-            np.ascontiguousarray(A[n_u:, :n_u]), np.ascontiguousarray(A[n_u:, n_u:]))
+def _put(D, X):
+    """``D[:] = X`` for a block view ``D`` of a coupled matrix."""
+    m, n = X.shape
+    for i in range(m):
+        for j in range(n):
+            D[i, j] = X[i, j]
 
 
 @njit(cache=True)
-def _matrices(v, Mblk, Cblk, Kblk, fv, n_u, Mb, Cb, Kb, W, W1, W2, rk):
-    n_q = Mb.shape[0]
-    n = n_u + n_q
-    Muu, Muw, Mwu, Mww = Mblk
-    Cuu, Cuw, Cwu, Cww = Cblk
-    Kuu, Kuw, Kwu, Kww = Kblk
-    WT, W1T, W2T = W.T.copy(), W1.T.copy(), W2.T.copy()
-    M = np.zeros((n, n))
-    C = np.zeros((n, n))
-    K = np.zeros((n, n))
-    F = np.zeros(n)
-    r0, r1, r2 = rk[:, 0].copy(), rk[:, 1].copy(), rk[:, 2].copy()
-    fu, fw = fv[:n_u].copy(), fv[n_u:].copy()
-    M[:n_u, :n_u] = Muu
-    C[:n_u, :n_u] = Cuu
-    K[:n_u, :n_u] = Kuu
-    M[:n_u, n_u:] = Muw @ WT
-    C[:n_u, n_u:] = Cuw @ WT + 2 * v * (Muw @ W1T)
-    K[:n_u, n_u:] = Kuw @ WT + v * (Cuw @ W1T) + v * v * (Muw @ W2T)
-    M[n_u:, :n_u] = W @ Mwu
-    C[n_u:, :n_u] = W @ Cwu
-    K[n_u:, :n_u] = W @ Kwu
-    M[n_u:, n_u:] = Mb + W @ (Mww @ WT)
-    C[n_u:, n_u:] = Cb + W @ (Cww @ WT) + 2 * v * (W @ (Mww @ W1T))
-    K[n_u:, n_u:] = Kb + W @ (Kww @ WT) + v * (W @ (Cww @ W1T)) + v * v * (W @ (Mww @ W2T))
-    F[:n_u] = fu - v * v * (Muw @ r2) - v * (Cuw @ r1) - Kuw @ r0
-    F[n_u:] = W @ (fw - v * v * (Mww @ r2) - v * (Cww @ r1) - Kww @ r0)
-    return M, C, K, F
+def _add(D, c, X):
+    """``D += c X`` for a block view ``D`` of a coupled matrix."""
+    m, n = X.shape
+    for i in range(m):
+        for j in range(n):
+            D[i, j] += c * X[i, j]
+
+
+@njit(cache=True)
+def _mm_put(D, A, B, P):
+    """``D[:] = A @ B`` (BLAS product into the work array ``P``)."""
+    np.dot(A, B, P)
+    _put(D, P)
+
+
+@njit(cache=True)
+def _mm_add(D, c, A, B, P):
+    """``D += c (A @ B)`` (BLAS product into the work array ``P``)."""
+    np.dot(A, B, P)
+    _add(D, c, P)
+
+
+@njit(cache=True)
+def _wmw_add(D, c, W, A, B, X, R):
+    """``D += c (W @ (A @ B))``, the wheel matrix ``A`` carried onto the bridge coordinates."""
+    np.dot(A, B, X)
+    _mm_add(D, c, W, X, R)
 
 
 @njit(cache=True)
 def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
+    """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
-    n_v = Mv.shape[0]
+    Muu, Muw, Mwu, Mww, Mw = Mv
+    Cuu, Cuw, Cwu, Cww, Cw = Cv
+    Kuu, Kuw, Kwu, Kww, Kw = Kv
+    n_v = Mw.shape[1]
     n = n_u + n_q
     Z = np.zeros((n_t, n))
     Zd = np.zeros((n_t, n))
@@ -75,38 +80,125 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     U = np.empty((n_t, n_v))
     Udd = np.empty((n_t, n_v))
     LAM = np.empty((n_t, n_w))
-    GAP = np.empty((n_t, n_w))
+    GAP = np.zeros((n_t, n_w))     # zero: the wheels are placed on the constraint
+    for i in range(n):
+        Z[0, i] = z0[i]
+        Zd[0, i] = zd0[i]
     W = np.zeros((n_q, n_w))
     W1 = np.zeros((n_q, n_w))
     W2 = np.zeros((n_q, n_w))
-    Z[0], Zd[0] = z0, zd0
-    Mblk, Cblk, Kblk = _blocks(Mv, n_u), _blocks(Cv, n_u), _blocks(Kv, n_u)
-    Mw, Cw, Kw = np.ascontiguousarray(Mv[n_u:]), np.ascontiguousarray(Cv[n_u:]), np.ascontiguousarray(Kv[n_u:])
+    WT, W1T, W2T = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
+    r0, r1, r2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    M = np.empty((n, n))
+    C = np.empty((n, n))
+    K = np.empty((n, n))
+    F = np.empty(n)
+    Mur, Cur, Kur = M[:n_u, n_u:], C[:n_u, n_u:], K[:n_u, n_u:]     # upper rows, bridge columns
+    Mll, Cll, Kll = M[n_u:, :n_u], C[n_u:, :n_u], K[n_u:, :n_u]     # bridge rows, upper columns
+    Mlr, Clr, Klr = M[n_u:, n_u:], C[n_u:, n_u:], K[n_u:, n_u:]     # bridge rows, bridge columns
+    _put(M[:n_u, :n_u], Muu)   # the upper-vehicle blocks are constant
+    _put(C[:n_u, :n_u], Cuu)
+    _put(K[:n_u, :n_u], Kuu)
+    # products formed by BLAS and summed in the order of the module docstring's expressions
+    P = np.empty((n_u, n_q))
+    S = np.empty((n_q, n_u))
+    X = np.empty((n_w, n_q))
+    R = np.empty((n_q, n_q))
+    e1, e2, e3 = np.empty(n_u), np.empty(n_u), np.empty(n_u)
+    g1, g2, g3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    h = np.empty(n_q)
+    q, qd, qdd = np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    ud = np.empty(n_v)
+    l1, l2, l3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        M, C, K, F = _matrices(v, Mblk, Cblk, Kblk, fv, n_u, Mb, Cb, Kb, W, W1, W2, r[k])
+        for j in range(n_q):
+            for m in range(n_w):
+                WT[m, j] = W[j, m]
+                W1T[m, j] = W1[j, m]
+                W2T[m, j] = W2[j, m]
+        for m in range(n_w):
+            r0[m] = r[k, m, 0]
+            r1[m] = r[k, m, 1]
+            r2[m] = r[k, m, 2]
+        # upper rows, bridge columns
+        _mm_put(Mur, Muw, WT, P)
+        _mm_put(Cur, Cuw, WT, P)
+        _mm_add(Cur, 2 * v, Muw, W1T, P)
+        _mm_put(Kur, Kuw, WT, P)
+        _mm_add(Kur, v, Cuw, W1T, P)
+        _mm_add(Kur, vv, Muw, W2T, P)
+        # bridge rows, upper columns
+        _mm_put(Mll, W, Mwu, S)
+        _mm_put(Cll, W, Cwu, S)
+        _mm_put(Kll, W, Kwu, S)
+        # bridge rows, bridge columns
+        _put(Mlr, Mb)
+        _wmw_add(Mlr, 1.0, W, Mww, WT, X, R)
+        _put(Clr, Cb)
+        _wmw_add(Clr, 1.0, W, Cww, WT, X, R)
+        _wmw_add(Clr, 2 * v, W, Mww, W1T, X, R)
+        _put(Klr, Kb)
+        _wmw_add(Klr, 1.0, W, Kww, WT, X, R)
+        _wmw_add(Klr, v, W, Cww, W1T, X, R)
+        _wmw_add(Klr, vv, W, Mww, W2T, X, R)
+        # load
+        np.dot(Muw, r2, e1)
+        np.dot(Cuw, r1, e2)
+        np.dot(Kuw, r0, e3)
+        for i in range(n_u):
+            F[i] = fv[i] - vv * e1[i] - v * e2[i] - e3[i]
+        np.dot(Mww, r2, g1)
+        np.dot(Cww, r1, g2)
+        np.dot(Kww, r0, g3)
+        for m in range(n_w):
+            g1[m] = fv[n_u + m] - vv * g1[m] - v * g2[m] - g3[m]
+        np.dot(W, g1, h)
+        for i in range(n_q):
+            F[n_u + i] = h[i]
         if k == 0:
-            Zdd[0] = np.linalg.solve(M, F - C @ Zd[0] - K @ Z[0])
+            acc0 = initial_acceleration(M, C, K, F, Z[0], Zd[0])
+            for i in range(n):
+                Zdd[0, i] = acc0[i]
         else:
-            Keff = effective_matrix(a, M, C, K)
-            rhs = F + effective_rhs(a, M, C, Z[k - 1], Zd[k - 1], Zdd[k - 1])
-            z_new = np.linalg.solve(Keff, rhs)
-            Zd[k], Zdd[k] = advance(a, z_new, Z[k - 1], Zd[k - 1], Zdd[k - 1])
-            Z[k] = z_new
-        q, qd, qdd = Z[k, n_u:].copy(), Zd[k, n_u:].copy(), Zdd[k, n_u:].copy()
-        uw = W.T @ q + r[k, :, 0]
-        vw = W.T @ qd + v * (W1.T @ q) + v * r[k, :, 1]
-        aw = W.T @ qdd + 2 * v * (W1.T @ qd) + v * v * (W2.T @ q) + v * v * r[k, :, 2]
-        U[k, :n_u] = Z[k, :n_u]
-        U[k, n_u:] = uw
-        Udd[k, :n_u] = Zdd[k, :n_u]
-        Udd[k, n_u:] = aw
-        ud = np.empty(n_v)
-        ud[:n_u] = Zd[k, :n_u]
-        ud[n_u:] = vw
-        LAM[k] = fv[n_u:] - (Mw @ Udd[k] + Cw @ ud + Kw @ U[k])
-        GAP[k] = uw - W.T @ q - r[k, :, 0]
-    return Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, GAP
+            z_new, zd_new, zdd_new = step_varying(a, M, C, K, F, Z[k - 1], Zd[k - 1], Zdd[k - 1])
+            for i in range(n):
+                Z[k, i] = z_new[i]
+                Zd[k, i] = zd_new[i]
+                Zdd[k, i] = zdd_new[i]
+        # the wheels follow the bridge and the profile; their equations give the contact force
+        for j in range(n_q):
+            q[j] = Z[k, n_u + j]
+            qd[j] = Zd[k, n_u + j]
+            qdd[j] = Zdd[k, n_u + j]
+        wheel_state(W, W1, W2, q, qd, qdd, r, k, v, uw, vw, aw)
+        for i in range(n_u):
+            U[k, i] = Z[k, i]
+            Udd[k, i] = Zdd[k, i]
+            ud[i] = Zd[k, i]
+        for m in range(n_w):
+            U[k, n_u + m] = uw[m]
+            Udd[k, n_u + m] = aw[m]
+            ud[n_u + m] = vw[m]
+        np.dot(Mw, Udd[k], l1)
+        np.dot(Cw, ud, l2)
+        np.dot(Kw, U[k], l3)
+        for m in range(n_w):
+            LAM[k, m] = fv[n_u + m] - (l1[m] + l2[m] + l3[m])
+    return Z, Zdd, U, Udd, LAM, GAP
+
+
+# the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
+# check whether they are compiled or cached
+KERNELS = (_loop, _mm_put, _mm_add, _wmw_add, _put, _add, fill_rows, wheel_state) + STEP_KERNELS
+
+
+def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:
+    """Contiguous ``(uu, uw, wu, ww, wheel rows)`` partitions of a vehicle matrix (BLAS operands)."""
+    parts = (np.s_[:n_u, :n_u], np.s_[:n_u, n_u:], np.s_[n_u:, :n_u], np.s_[n_u:, n_u:], np.s_[n_u:])
+    return tuple(np.ascontiguousarray(A[p], dtype=float) for p in parts)
 
 
 def solve(system) -> Histories:
@@ -115,6 +207,7 @@ def solve(system) -> Histories:
     n_u = system.n_up
     z0 = np.concatenate([system.u0[:n_u], np.zeros(br.n_q)])
     zd0 = np.concatenate([system.v0[:n_u], np.zeros(br.n_q)])
-    Q, Qdd, U, Udd, LAM, GAP = _loop(system.newmark, system.speed, veh.M, veh.C, veh.K, system.load, n_u,
+    Z, Zdd, U, Udd, LAM, GAP = _loop(system.newmark, float(system.speed), _blocks(veh.M, n_u),
+                                     _blocks(veh.C, n_u), _blocks(veh.K, n_u), system.load, int(n_u),
                                      br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
-    return Histories(Q, Qdd, U, Udd, LAM, GAP)
+    return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, GAP)
