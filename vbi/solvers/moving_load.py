@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact import wheel_kinematics
-from ..newmark import integrate_linear
+from ..contact import fill_rows, wheel_kinematics, wheel_state
+from ..newmark import LINEAR_KERNELS, integrate_linear
 from . import Histories
 
 
@@ -25,7 +25,7 @@ def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
     Returns ``U, Udd, LAM, GAP`` (the gap is zero by construction).
     """
     veh, geo = system.vehicle, system.geo
-    uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.r, system.speed, Q, Qd, Qdd)
+    uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.r, float(system.speed), Q, Qd, Qdd)
     n_u, n_t = system.n_up, system.t.size
     M, C, K, f = veh.M, veh.C, veh.K, system.load
     u = slice(0, n_u)
@@ -41,6 +41,11 @@ def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
     Udd = np.hstack([Au, aw])
     LAM = f[w] - (Udd @ M[w].T + Ud @ C[w].T + U @ K[w].T)
     return U, Udd, LAM, np.zeros_like(uw)
+
+
+# the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
+# check whether they are compiled or cached
+KERNELS = LINEAR_KERNELS + (wheel_kinematics, fill_rows, wheel_state)
 
 
 def solve(system) -> Histories:
