@@ -21,8 +21,8 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import advance, effective_matrix, effective_rhs
-from . import Histories
+from ..newmark import STEP_KERNELS, initial_acceleration, step_varying
+from . import Histories, moving_load
 from .moving_load import driven_vehicle
 
 
@@ -36,31 +36,83 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
     W = np.zeros((n_q, n_w))
     W1 = np.zeros((n_q, n_w))
     W2 = np.zeros((n_q, n_w))
-    Dw = Mwwinv @ Cww
-    MbinvC = Mbinv @ Cb
-    MbinvK = Mbinv @ Kb
+    Dw = np.empty((n_w, n_w))
+    MbinvC = np.empty((n_q, n_q))
+    MbinvK = np.empty((n_q, n_q))
+    np.dot(Mwwinv, Cww, Dw)
+    np.dot(Mbinv, Cb, MbinvC)
+    np.dot(Mbinv, Kb, MbinvK)
+    # products formed by BLAS and summed in the order of the module docstring's expressions
+    WT = np.empty((n_w, n_q))
+    X1, X2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
+    G = np.empty((n_w, n_w))
+    WGa = np.empty((n_q, n_w))
+    E1, E2, E3 = np.empty((n_q, n_q)), np.empty((n_q, n_q)), np.empty((n_q, n_q))
+    C = np.empty((n_q, n_q))
+    K = np.empty((n_q, n_q))
+    Fs, f1, f3, f4, F = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    f2, g1, g2, rk2 = np.empty(n_w), np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        WT = W.T.copy()
-        Ga = np.linalg.inv(Mwwinv + WT @ Mbinv @ W)
-        WGa = W @ Ga
-        CE = WGa @ (Dw @ WT) + 2 * v * (WGa @ W1.T) - WGa @ (WT @ MbinvC)
-        KE = v * (WGa @ (Dw @ W1.T)) + v * v * (WGa @ W2.T) - WGa @ (WT @ MbinvK)
-        Fs = W @ P
-        rk1 = r[k, :, 1].copy()
-        rk2 = r[k, :, 2].copy()
-        F = Fs - WGa @ (WT @ (Mbinv @ Fs)) - WGa @ (v * (Dw @ rk1) + v * v * rk2)
-        C = Cb + CE
-        K = Kb + KE
+        for j in range(n_q):
+            for m in range(n_w):
+                WT[m, j] = W[j, m]
+        # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1
+        np.dot(WT, Mbinv, X1)
+        np.dot(X1, W, G)
+        for m in range(n_w):
+            for l in range(n_w):
+                G[m, l] = Mwwinv[m, l] + G[m, l]
+        np.dot(W, np.linalg.inv(G), WGa)
+        # C = Cb + C_E
+        np.dot(Dw, WT, X1)
+        np.dot(WGa, X1, E1)
+        np.dot(WGa, W1.T, E2)
+        np.dot(WT, MbinvC, X2)
+        np.dot(WGa, X2, E3)
+        for i in range(n_q):
+            for j in range(n_q):
+                C[i, j] = Cb[i, j] + (E1[i, j] + 2 * v * E2[i, j] - E3[i, j])
+        # K = Kb + K_E
+        np.dot(Dw, W1.T, X1)
+        np.dot(WGa, X1, E1)
+        np.dot(WGa, W2.T, E2)
+        np.dot(WT, MbinvK, X2)
+        np.dot(WGa, X2, E3)
+        for i in range(n_q):
+            for j in range(n_q):
+                K[i, j] = Kb[i, j] + (v * E1[i, j] + vv * E2[i, j] - E3[i, j])
+        # F = W P + F_E
+        np.dot(W, P, Fs)
+        np.dot(Mbinv, Fs, f1)
+        np.dot(WT, f1, f2)
+        np.dot(WGa, f2, f3)
+        for m in range(n_w):
+            f2[m] = r[k, m, 1]
+            rk2[m] = r[k, m, 2]
+        np.dot(Dw, f2, g1)
+        for m in range(n_w):
+            g2[m] = v * g1[m] + vv * rk2[m]
+        np.dot(WGa, g2, f4)
+        for i in range(n_q):
+            F[i] = Fs[i] - f3[i] - f4[i]
         if k == 0:
-            Qdd[0] = np.linalg.solve(Mb, F)
+            acc0 = initial_acceleration(Mb, C, K, F, Q[0], Qd[0])
+            for i in range(n_q):
+                Qdd[0, i] = acc0[i]
         else:
-            Keff = effective_matrix(a, Mb, C, K)
-            rhs = F + effective_rhs(a, Mb, C, Q[k - 1], Qd[k - 1], Qdd[k - 1])
-            q_new = np.linalg.solve(Keff, rhs)
-            Qd[k], Qdd[k] = advance(a, q_new, Q[k - 1], Qd[k - 1], Qdd[k - 1])
-            Q[k] = q_new
+            q_new, qd_new, qdd_new = step_varying(a, Mb, C, K, F, Q[k - 1], Qd[k - 1], Qdd[k - 1])
+            for i in range(n_q):
+                Q[k, i] = q_new[i]
+                Qd[k, i] = qd_new[i]
+                Qdd[k, i] = qdd_new[i]
     return Q, Qd, Qdd
+
+
+# the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
+# check whether they are compiled or cached
+KERNELS = tuple(dict.fromkeys((_loop, fill_rows) + STEP_KERNELS + moving_load.KERNELS))
 
 
 def solve(system) -> Histories:
@@ -71,7 +123,7 @@ def solve(system) -> Histories:
     if np.any(np.diag(Mww) <= 0):
         raise ValueError("solver.name = 'embs' needs a positive wheel mass on every contact DOF "
                          "(vehicle.wheel_mass > 0)")
-    Q, Qd, Qdd = _loop(system.newmark, system.speed, br.M, br.C, br.K, np.linalg.inv(br.M),
+    Q, Qd, Qdd = _loop(system.newmark, float(system.speed), br.M, br.C, br.K, np.linalg.inv(br.M),
                        np.linalg.inv(Mww), np.ascontiguousarray(veh.C[np.ix_(w, w)]),
                        system.static_loads, br.B, geo.elem, geo.N, geo.r)
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
