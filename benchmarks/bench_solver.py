@@ -3,19 +3,34 @@
 Run with ``make bench`` (or ``.venv/bin/python benchmarks/bench_solver.py``).  Reports the
 end-to-end ``vbi.simulate`` time (config validation, model build from the per-process cache,
 solve, dataset) and the solver-only time, for each solver and for the full FE bridge.
-Target (issue #2): <= 10 ms per run end to end for the default solver on a 2-core machine.
+Target: <= 10 ms per run end to end for the default solver on a 2-core machine.
+
+``--first-run`` instead times each solver's first run in a new process with an empty numba cache
+(the compilation a fresh environment pays once), ``--repeat N`` times (the best is reported).
 """
 from __future__ import annotations
 
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
-import vbi
-from vbi.config import build_system
-from vbi.solvers import solve
-
 CASE = ["vehicle=rail_car_10dof", "speed_kmh=200", "bridge=thesis_25m"]
+METHODS = ("lagrange", "coupled", "embs", "moving_load")
+
+# run in the child process: import time, then the first vbi.simulate of one solver
+_FIRST_RUN = """
+import sys, time
+t0 = time.perf_counter()
+import vbi
+t1 = time.perf_counter()
+vbi.simulate(vbi.compose(sys.argv[1:]))
+print(t1 - t0, time.perf_counter() - t1)
+"""
 
 
 def best_ms(fn, repeat: int = 7, number: int = 10) -> float:
@@ -30,19 +45,48 @@ def best_ms(fn, repeat: int = 7, number: int = 10) -> float:
     return 1e3 * min(times)
 
 
-def main() -> None:
+def warm() -> None:
+    import vbi
+    from vbi.config import build_system
+    from vbi.solvers import solve
+
     print(f"case: {' '.join(CASE)}")
     print(f"{'solver':<12} {'bridge':<14} {'steps':>6} {'simulate ms':>12} {'solve ms':>9} {'peak mm':>9}")
     for extra, label in (([], "modal (auto)"), (["bridge.modes=full"], "full FE")):
-        for method in ("lagrange", "coupled", "embs", "moving_load"):
+        for method in METHODS:
             cfg = vbi.compose([*CASE, f"solver={method}", *extra])
             system = build_system(cfg)
             ds = vbi.simulate(cfg)
-            t_sim = best_ms(lambda: vbi.simulate(cfg))
-            t_solve = best_ms(lambda: solve(system, method))
+            t_sim = best_ms(lambda cfg=cfg: vbi.simulate(cfg))
+            t_solve = best_ms(lambda system=system, method=method: solve(system, method))
             print(f"{method:<12} {label:<14} {system.t.size:>6} {t_sim:>12.2f} {t_solve:>9.2f} "
                   f"{float(ds.peak_midspan_displacement) * 1e3:>9.4f}")
-    np.set_printoptions(precision=4)
+
+
+def first_run(repeat: int) -> None:
+    print(f"case: {' '.join(CASE)}; each solver alone in a new process, empty numba cache")
+    print(f"{'solver':<12} {'import s':>9} {'first run s':>12}")
+    for method in METHODS:
+        runs = []
+        for _ in range(repeat):
+            with tempfile.TemporaryDirectory() as cache:
+                env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+                out = subprocess.run([sys.executable, "-c", _FIRST_RUN, *CASE, f"solver={method}"], env=env,
+                                     check=True, capture_output=True, text=True).stdout
+            runs.append([float(x) for x in out.split()[-2:]])
+        t_import, t_run = np.min(runs, axis=0)
+        print(f"{method:<12} {t_import:>9.2f} {t_run:>12.2f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--first-run", action="store_true", help="time first runs with an empty numba cache")
+    parser.add_argument("--repeat", type=int, default=1, help="first runs per solver (best reported)")
+    args = parser.parse_args()
+    if args.first_run:
+        first_run(args.repeat)
+    else:
+        warm()
 
 
 if __name__ == "__main__":
