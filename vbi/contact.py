@@ -91,9 +91,9 @@ def wheel_kinematics(B, elem, N, r, speed, Q, Qd, Qdd):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile."""
     n_t, n_w = elem.shape
     n_q = Q.shape[1]
-    W = np.zeros((n_q, n_w))
-    W1 = np.zeros((n_q, n_w))
-    W2 = np.zeros((n_q, n_w))
+    W = np.empty((n_q, n_w))      # every entry is written by fill_rows
+    W1 = np.empty((n_q, n_w))
+    W2 = np.empty((n_q, n_w))
     uw = np.empty((n_t, n_w))
     vw = np.empty((n_t, n_w))
     aw = np.empty((n_t, n_w))

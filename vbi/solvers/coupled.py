@@ -74,19 +74,19 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     Kuu, Kuw, Kwu, Kww, Kw = Kv
     n_v = Mw.shape[1]
     n = n_u + n_q
-    Z = np.zeros((n_t, n))
-    Zd = np.zeros((n_t, n))
-    Zdd = np.zeros((n_t, n))
+    # every array is written before it is read: np.empty only (np.zeros would compile on its own)
+    Z = np.empty((n_t, n))
+    Zd = np.empty((n_t, n))
+    Zdd = np.empty((n_t, n))
     U = np.empty((n_t, n_v))
     Udd = np.empty((n_t, n_v))
     LAM = np.empty((n_t, n_w))
-    GAP = np.zeros((n_t, n_w))     # zero: the wheels are placed on the constraint
     for i in range(n):
         Z[0, i] = z0[i]
         Zd[0, i] = zd0[i]
-    W = np.zeros((n_q, n_w))
-    W1 = np.zeros((n_q, n_w))
-    W2 = np.zeros((n_q, n_w))
+    W = np.empty((n_q, n_w))
+    W1 = np.empty((n_q, n_w))
+    W2 = np.empty((n_q, n_w))
     WT, W1T, W2T = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
     r0, r1, r2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     M = np.empty((n, n))
@@ -187,7 +187,7 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
         np.dot(Kw, U[k], l3)
         for m in range(n_w):
             LAM[k, m] = fv[n_u + m] - (l1[m] + l2[m] + l3[m])
-    return Z, Zdd, U, Udd, LAM, GAP
+    return Z, Zdd, U, Udd, LAM
 
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
@@ -207,7 +207,8 @@ def solve(system) -> Histories:
     n_u = system.n_up
     z0 = np.concatenate([system.u0[:n_u], np.zeros(br.n_q)])
     zd0 = np.concatenate([system.v0[:n_u], np.zeros(br.n_q)])
-    Z, Zdd, U, Udd, LAM, GAP = _loop(system.newmark, float(system.speed), _blocks(veh.M, n_u),
+    Z, Zdd, U, Udd, LAM = _loop(system.newmark, float(system.speed), _blocks(veh.M, n_u),
                                      _blocks(veh.C, n_u), _blocks(veh.K, n_u), system.load, int(n_u),
                                      br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
-    return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, GAP)
+    gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
+    return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)

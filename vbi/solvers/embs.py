@@ -30,12 +30,16 @@ from .moving_load import driven_vehicle
 def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
-    Q = np.zeros((n_t, n_q))
-    Qd = np.zeros((n_t, n_q))
-    Qdd = np.zeros((n_t, n_q))
-    W = np.zeros((n_q, n_w))
-    W1 = np.zeros((n_q, n_w))
-    W2 = np.zeros((n_q, n_w))
+    # every array is written before it is read: np.empty only (np.zeros would compile on its own)
+    Q = np.empty((n_t, n_q))
+    Qd = np.empty((n_t, n_q))
+    Qdd = np.empty((n_t, n_q))
+    for i in range(n_q):
+        Q[0, i] = 0.0
+        Qd[0, i] = 0.0
+    W = np.empty((n_q, n_w))
+    W1 = np.empty((n_q, n_w))
+    W2 = np.empty((n_q, n_w))
     Dw = np.empty((n_w, n_w))
     MbinvC = np.empty((n_q, n_q))
     MbinvK = np.empty((n_q, n_q))

@@ -76,29 +76,33 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     U = np.empty((n_t, n_v))
     Ud = np.empty((n_t, n_v))
     Udd = np.empty((n_t, n_v))
-    Q = np.zeros((n_t, n_q))
-    Qd = np.zeros((n_t, n_q))
-    Qdd = np.zeros((n_t, n_q))
+    Q = np.empty((n_t, n_q))
+    Qd = np.empty((n_t, n_q))
+    Qdd = np.empty((n_t, n_q))
     LAM = np.empty((n_t, n_w))
-    GAP = np.zeros((n_t, n_w))
+    GAP = np.empty((n_t, n_w))
+    # every array is written before it is read: np.empty only (np.zeros would compile on its own)
     for i in range(n_v):
         U[0, i] = u0[i]
         Ud[0, i] = v0[i]
         Udd[0, i] = acc0[i]
     for i in range(n_q):
+        Q[0, i] = 0.0
+        Qd[0, i] = 0.0
         Qdd[0, i] = qdd0[i]
     for m in range(n_w):
         LAM[0, m] = lam0[m]
-    W = np.zeros((n_q, n_w))
-    W1 = np.zeros((n_q, n_w))
-    W2 = np.zeros((n_q, n_w))
-    Y = np.zeros((n_q, n_w))
-    A = np.zeros((n_w, n_w))
-    rhs = np.zeros(n_w)
-    lam = np.zeros(n_w)
-    hv, cv, Fv, uvt = np.zeros(n_v), np.zeros(n_v), np.zeros(n_v), np.zeros(n_v)
-    hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
-    uw, vw, aw = np.zeros(n_w), np.zeros(n_w), np.zeros(n_w)
+        GAP[0, m] = 0.0
+    W = np.empty((n_q, n_w))
+    W1 = np.empty((n_q, n_w))
+    W2 = np.empty((n_q, n_w))
+    Y = np.empty((n_q, n_w))
+    A = np.empty((n_w, n_w))
+    rhs = np.empty(n_w)
+    lam = np.empty(n_w)
+    hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    hb, cb, Fb, qt = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
