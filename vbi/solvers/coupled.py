@@ -44,27 +44,6 @@ def _add(D, c, X):
 
 
 @njit(cache=True)
-def _mm_put(D, A, B, P):
-    """``D[:] = A @ B`` (BLAS product into the work array ``P``)."""
-    np.dot(A, B, P)
-    _put(D, P)
-
-
-@njit(cache=True)
-def _mm_add(D, c, A, B, P):
-    """``D += c (A @ B)`` (BLAS product into the work array ``P``)."""
-    np.dot(A, B, P)
-    _add(D, c, P)
-
-
-@njit(cache=True)
-def _wmw_add(D, c, W, A, B, X, R):
-    """``D += c (W @ (A @ B))``, the wheel matrix ``A`` carried onto the bridge coordinates."""
-    np.dot(A, B, X)
-    _mm_add(D, c, W, X, R)
-
-
-@njit(cache=True)
 def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous."""
     n_t, n_w = elem.shape
@@ -124,26 +103,47 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
             r1[m] = r[k, m, 1]
             r2[m] = r[k, m, 2]
         # upper rows, bridge columns
-        _mm_put(Mur, Muw, WT, P)
-        _mm_put(Cur, Cuw, WT, P)
-        _mm_add(Cur, 2 * v, Muw, W1T, P)
-        _mm_put(Kur, Kuw, WT, P)
-        _mm_add(Kur, v, Cuw, W1T, P)
-        _mm_add(Kur, vv, Muw, W2T, P)
+        np.dot(Muw, WT, P)
+        _put(Mur, P)
+        np.dot(Cuw, WT, P)
+        _put(Cur, P)
+        np.dot(Muw, W1T, P)
+        _add(Cur, 2 * v, P)
+        np.dot(Kuw, WT, P)
+        _put(Kur, P)
+        np.dot(Cuw, W1T, P)
+        _add(Kur, v, P)
+        np.dot(Muw, W2T, P)
+        _add(Kur, vv, P)
         # bridge rows, upper columns
-        _mm_put(Mll, W, Mwu, S)
-        _mm_put(Cll, W, Cwu, S)
-        _mm_put(Kll, W, Kwu, S)
+        np.dot(W, Mwu, S)
+        _put(Mll, S)
+        np.dot(W, Cwu, S)
+        _put(Cll, S)
+        np.dot(W, Kwu, S)
+        _put(Kll, S)
         # bridge rows, bridge columns
         _put(Mlr, Mb)
-        _wmw_add(Mlr, 1.0, W, Mww, WT, X, R)
+        np.dot(Mww, WT, X)
+        np.dot(W, X, R)
+        _add(Mlr, 1.0, R)
         _put(Clr, Cb)
-        _wmw_add(Clr, 1.0, W, Cww, WT, X, R)
-        _wmw_add(Clr, 2 * v, W, Mww, W1T, X, R)
+        np.dot(Cww, WT, X)
+        np.dot(W, X, R)
+        _add(Clr, 1.0, R)
+        np.dot(Mww, W1T, X)
+        np.dot(W, X, R)
+        _add(Clr, 2 * v, R)
         _put(Klr, Kb)
-        _wmw_add(Klr, 1.0, W, Kww, WT, X, R)
-        _wmw_add(Klr, v, W, Cww, W1T, X, R)
-        _wmw_add(Klr, vv, W, Mww, W2T, X, R)
+        np.dot(Kww, WT, X)
+        np.dot(W, X, R)
+        _add(Klr, 1.0, R)
+        np.dot(Cww, W1T, X)
+        np.dot(W, X, R)
+        _add(Klr, v, R)
+        np.dot(Mww, W2T, X)
+        np.dot(W, X, R)
+        _add(Klr, vv, R)
         # load
         np.dot(Muw, r2, e1)
         np.dot(Cuw, r1, e2)
@@ -192,7 +192,7 @@ def _loop(a, v, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = (_loop, _mm_put, _mm_add, _wmw_add, _put, _add, fill_rows, wheel_state) + STEP_KERNELS
+KERNELS = (_loop, _put, _add, fill_rows, wheel_state) + STEP_KERNELS
 
 
 def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:
@@ -208,7 +208,7 @@ def solve(system) -> Histories:
     z0 = np.concatenate([system.u0[:n_u], np.zeros(br.n_q)])
     zd0 = np.concatenate([system.v0[:n_u], np.zeros(br.n_q)])
     Z, Zdd, U, Udd, LAM = _loop(system.newmark, float(system.speed), _blocks(veh.M, n_u),
-                                     _blocks(veh.C, n_u), _blocks(veh.K, n_u), system.load, int(n_u),
-                                     br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
+                                _blocks(veh.C, n_u), _blocks(veh.K, n_u), system.load, int(n_u),
+                                br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
     return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
