@@ -25,11 +25,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import fill_rows
+from ..contact import fill_rows, wheel_state
 from ..newmark import advance_into, effective_matrix, effective_rhs_into
 from . import Histories
 
 
+# the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
 @njit(cache=True, inline="always")
 def _matvec(A, x, out):
     for i in range(A.shape[0]):
@@ -75,21 +76,33 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     U = np.empty((n_t, n_v))
     Ud = np.empty((n_t, n_v))
     Udd = np.empty((n_t, n_v))
-    Q = np.zeros((n_t, n_q))
-    Qd = np.zeros((n_t, n_q))
-    Qdd = np.zeros((n_t, n_q))
+    Q = np.empty((n_t, n_q))
+    Qd = np.empty((n_t, n_q))
+    Qdd = np.empty((n_t, n_q))
     LAM = np.empty((n_t, n_w))
-    GAP = np.zeros((n_t, n_w))
-    U[0], Ud[0], Udd[0], Qdd[0], LAM[0] = u0, v0, acc0, qdd0, lam0
-    W = np.zeros((n_q, n_w))
-    W1 = np.zeros((n_q, n_w))
-    W2 = np.zeros((n_q, n_w))
-    Y = np.zeros((n_q, n_w))
-    A = np.zeros((n_w, n_w))
-    rhs = np.zeros(n_w)
-    lam = np.zeros(n_w)
-    hv, cv, Fv, uvt = np.zeros(n_v), np.zeros(n_v), np.zeros(n_v), np.zeros(n_v)
-    hb, cb, Fb, qt = np.zeros(n_q), np.zeros(n_q), np.zeros(n_q), np.zeros(n_q)
+    GAP = np.empty((n_t, n_w))
+    # every array is written before it is read: np.empty only (np.zeros would compile on its own)
+    for i in range(n_v):
+        U[0, i] = u0[i]
+        Ud[0, i] = v0[i]
+        Udd[0, i] = acc0[i]
+    for i in range(n_q):
+        Q[0, i] = 0.0
+        Qd[0, i] = 0.0
+        Qdd[0, i] = qdd0[i]
+    for m in range(n_w):
+        LAM[0, m] = lam0[m]
+        GAP[0, m] = 0.0
+    W = np.empty((n_q, n_w))
+    W1 = np.empty((n_q, n_w))
+    W2 = np.empty((n_q, n_w))
+    Y = np.empty((n_q, n_w))
+    A = np.empty((n_w, n_w))
+    rhs = np.empty(n_w)
+    lam = np.empty(n_w)
+    hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    hb, cb, Fb, qt = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
@@ -131,19 +144,13 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
                 s += Y[i, m] * lam[m]
             q1[i] = s
         advance_into(a, q1, Q[k], Qd[k], Qdd[k], qd1, qdd1)
+        # project the wheel velocity and acceleration onto the constraint (module docstring)
+        wheel_state(W, W1, W2, q1, qd1, qdd1, r, k + 1, v, uw, vw, aw)
         for m in range(n_w):
-            # project the wheel velocity and acceleration onto the constraint (module docstring)
-            w0 = 0.0
-            wv = 0.0
-            wa = 0.0
-            for j in range(n_q):
-                w0 += W[j, m] * q1[j]
-                wv += W[j, m] * qd1[j] + v * W1[j, m] * q1[j]
-                wa += W[j, m] * qdd1[j] + 2 * v * W1[j, m] * qd1[j] + v * v * W2[j, m] * q1[j]
             d = wdofs[m]
-            ud1[d] = wv + v * r[k + 1, m, 1]
-            udd1[d] = wa + v * v * r[k + 1, m, 2]
-            GAP[k + 1, m] = u1[d] - w0 - r[k + 1, m, 0]
+            ud1[d] = vw[m]
+            udd1[d] = aw[m]
+            GAP[k + 1, m] = u1[d] - uw[m]
         # contact force from the wheel equations with the projected kinematics: the multiplier
         # itself carries the index-3 step-to-step noise of the trapezoidal rule
         for m in range(n_w):
@@ -155,12 +162,17 @@ def _loop(a, v, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem
     return Q, Qdd, U, Udd, LAM, GAP
 
 
+# the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
+# check whether they are compiled or cached
+KERNELS = (effective_matrix, _loop, fill_rows, wheel_state)
+
+
 def solve(system) -> Histories:
     """Solve the interaction with localized Lagrange multipliers."""
     a = system.newmark
     veh, br, geo = system.vehicle, system.bridge, system.geo
     Mv, Cv, Kv = veh.M, veh.C, veh.K
-    w = veh.contact_dofs
+    w = np.ascontiguousarray(veh.contact_dofs, dtype=np.int64)
     Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
@@ -168,7 +180,7 @@ def solve(system) -> Histories:
     lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
-    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speed, Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
-                                     br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0,
-                                     qdd0, lam0)
+    Q, Qdd, U, Udd, LAM, GAP = _loop(a, float(system.speed), Mv, Cv, Kv, Kvinv, KvinvS, Av, w, system.load,
+                                     br.M, br.C, Kbinv, br.B, geo.elem, geo.N, geo.r, system.u0, system.v0,
+                                     system.a0, qdd0, lam0)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
