@@ -20,8 +20,10 @@ def is_cached(dispatcher) -> bool:
     """Whether numba's on-disk cache holds an index for a compiled kernel (any signature)."""
     try:
         func = dispatcher.py_func
-        stem = Path(func.__code__.co_filename).stem
-        return any(Path(dispatcher.stats.cache_path).glob(f"{stem}.{func.__qualname__}-*.nbi"))
+        code = func.__code__
+        # numba names its index <module>.<qualname>-<first line>.py<version>.nbi
+        pattern = f"{Path(code.co_filename).stem}.{func.__qualname__}-{code.co_firstlineno}.py*.nbi"
+        return any(Path(dispatcher.stats.cache_path).glob(pattern))
     except Exception:  # noqa: BLE001 - only decides whether a notice is printed
         return True
 
@@ -30,6 +32,7 @@ def main() -> None:
     import vbi
     from vbi.solvers import SOLVERS
 
+    logging.getLogger("vbi").setLevel(logging.ERROR)    # this command reports compiling itself
     t_all = time.perf_counter()
     for name, extra in WARMUPS.items():
         kernels = getattr(SOLVERS.get(name), "KERNELS", ())
