@@ -84,9 +84,10 @@ def dask_cluster(tmp_path_factory, study_env):
             p.terminate()
         for p in procs:
             try:
-                p.wait(20)
+                p.wait(3)       # a graceful close; the cluster holds nothing the tests still need
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
         logs.close()
 
 
