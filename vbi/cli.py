@@ -132,8 +132,11 @@ def _run(cfg: DictConfig) -> None:
         with exclusive(run_dir, "vbi-run"):
             ds = simulate(cfg)
             tmp = temporary(out)
-            ds.to_netcdf(tmp, engine="h5netcdf")
-            replace(tmp, out)
+            try:
+                ds.to_netcdf(tmp, engine="h5netcdf")
+                replace(tmp, out)
+            finally:
+                tmp.unlink(missing_ok=True)     # gone already after a successful replace
             write_hydra_dir(run_dir, cfg)
     except USER_ERRORS as exc:
         _fail_in_run_dir("vbi-run", exc, run_dir, "result.nc")
