@@ -70,6 +70,7 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "peak_contact_force": ((), "N", "largest wheel-bridge contact force over all wheels"),
     "min_contact_force": ((), "N", "smallest wheel-bridge contact force over all wheels (< 0: the rigid "
                           "contact carried tension, i.e. the wheel would lift off)"),
+    "irregularity_rms": ((), "m", "RMS of the irregularity profile over its band (0 on smooth track)"),
     "bridge_frequency": (("mode",), "Hz", "bridge natural frequencies (FE)"),
     "en_cutoff_frequency": ((), "Hz", "EN 1990 A2 cut-off max(30 Hz, 1.5 f1, f3)"),
     "speed": ((), "m s-1", "vehicle speed"),
@@ -115,6 +116,7 @@ def result_arrays(system: System, h: Histories) -> dict[str, np.ndarray]:
         "max_contact_gap": peak(h.gap) if h.gap.size else 0.0,
         "peak_contact_force": float(np.max(h.lam)) if h.lam.size else np.nan,
         "min_contact_force": float(np.min(h.lam)) if h.lam.size else np.nan,
+        "irregularity_rms": float(np.sqrt(system.profile.variance)),
         "bridge_frequency": br.freqs[:6],
         "en_cutoff_frequency": br.f_cut_en,
         "speed": system.speed,

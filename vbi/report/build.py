@@ -188,8 +188,10 @@ def _group(cfg: dict, name: str) -> dict:
 
 def _run_description(cfg: dict) -> str:
     br, veh, tr, so = (_group(cfg, g) for g in ("bridge", "vehicle", "track", "solver"))
+    family = {"thesis": "thesis PSD class", "fra": "FRA class", "german": "German high-speed spectrum,",
+              "iso8608": "ISO 8608 road class"}.get(tr.get("family", "thesis"), "class")
     track = "smooth track" if tr.get("type") == "smooth" else \
-        f"FRA class {tr.get('irregularity_class')} irregularities (seed {tr.get('seed')})"
+        f"{family} {tr.get('irregularity_class')} irregularities (seed {tr.get('seed')})"
     return (f"Base run: vehicle `{veh.get('type')}` at {cfg.get('speed_kmh')} km/h on bridge "
             f"`{br.get('name', '?')}` (spans {br.get('spans')} m, damping ratio {br.get('damping_ratio')}), "
             f"{track}, solver `{so.get('name')}` (Newmark β = {so.get('beta')}, γ = {so.get('gamma')}, "

@@ -61,7 +61,7 @@ from scipy import integrate
 from ..validate import ConfigError, Node
 from . import Profile, readonly
 
-KEYS = ("irregularity_class", "seed", "omega_l", "omega_u", "n_harmonics")
+KEYS = ("family", "irregularity_class", "seed", "omega_l", "omega_u", "n_harmonics")
 
 #: Irregularity classes (thesis Table A-1): ``A_v`` in m^2 rad/m, ``Omega_r`` and
 #: ``Omega_c`` in rad/m.
@@ -70,6 +70,28 @@ CLASSES: dict[int, dict] = {
     5: {"A_v": 9.35e-6, "Omega_r": 2.06e-2, "Omega_c": 0.825},
     6: {"A_v": 1.50e-6, "Omega_r": 2.06e-2, "Omega_c": 0.825},
 }
+
+# Every family is written in the one form S = A_v Omega_c^2 / ((Omega^2 + Omega_r^2)(Omega^2 + Omega_c^2))
+# [m^2/(rad/m)], one-sided in the angular wavenumber Omega [rad/m] (Omega_c = inf: A_v / (Omega^2 +
+# Omega_r^2)), so one closed-form cell integral serves all of them.
+_FRA_K, _FRA_OMEGA_C = 0.25, 0.8245
+#: US Federal Railroad Administration track classes 1 (worst) to 6 (best), vertical profile:
+#: S = k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2)), A_v in cm^2 rad/m, k = 0.25 (as given
+#: in W. Zhai, Vehicle-Track Coupled Dynamics, Springer 2020, ch. 3).
+FRA: dict[int, dict] = {c: {"A_v": _FRA_K * a * 1e-4, "Omega_r": 0.0, "Omega_c": _FRA_OMEGA_C}
+                        for c, a in zip(range(1, 7), (1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339))}
+#: German high-speed track spectra, low and high interference (Zhai 2020, ch. 3): the thesis form
+#: with A_v = 4.032e-7 and 1.080e-6 m^2 rad/m, Omega_c = 0.8246, Omega_r = 0.0206 rad/m.
+GERMAN: dict[str, dict] = {"low": {"A_v": 4.032e-7, "Omega_r": 0.0206, "Omega_c": 0.8246},
+                           "high": {"A_v": 1.080e-6, "Omega_r": 0.0206, "Omega_c": 0.8246}}
+#: ISO 8608:2016 road classes A (best) to H: G_d(n) = G_d(n0) (n / n0)^-2 [m^3] in n [cycle/m],
+#: n0 = 0.1 cycle/m, with the geometric-mean G_d(n0) of each class.  In Omega = 2 pi n,
+#: S(Omega) = G_d(n) / (2 pi) = 2 pi n0^2 G_d(n0) / Omega^2.
+_ISO_N0 = 0.1
+ISO8608: dict[str, dict] = {c: {"A_v": 2 * math.pi * _ISO_N0**2 * g * 1e-6, "Omega_r": 0.0, "Omega_c": math.inf}
+                            for c, g in zip("ABCDEFGH", (16, 64, 256, 1024, 4096, 16384, 65536, 262144))}
+#: The PSD families (``track.family``) and their classes (``track.irregularity_class``).
+FAMILIES: dict[str, dict] = {"thesis": CLASSES, "fra": FRA, "german": GERMAN, "iso8608": ISO8608}
 
 #: Default band lower limit (rad/m), wavelength 300 m.
 OMEGA_L: float = 0.0209
@@ -86,18 +108,22 @@ _CACHE_SIZE = 16
 # ----------------------------------------------------------------------------
 # validation helpers
 # ----------------------------------------------------------------------------
-def _check_class(track_class) -> int:
-    """Return ``track_class`` as an int, or raise ValueError."""
-    allowed = ", ".join(str(c) for c in sorted(CLASSES))
-    value = None
-    if not isinstance(track_class, bool):
+def _check_class(track_class, family: str = "thesis") -> int | str:
+    """Return ``track_class`` as a class key of ``family`` (an int or a name), or raise ValueError."""
+    if family not in FAMILIES:
+        raise ValueError(f"track.family = {family!r}: must be one of {', '.join(FAMILIES)}")
+    classes = FAMILIES[family]
+    allowed = ", ".join(str(c) for c in classes)
+    value = track_class if isinstance(track_class, str) else None
+    if not isinstance(track_class, (bool, str)):
         try:
             value = operator.index(track_class)
         except TypeError:
             if isinstance(track_class, (float, np.floating)) and float(track_class).is_integer():
                 value = int(track_class)
-    if value not in CLASSES:
-        raise ValueError(f"track.irregularity_class = {track_class!r}: must be one of {allowed}")
+    if value not in classes:
+        where = f" (family {family})" if family != "thesis" else ""
+        raise ValueError(f"track.irregularity_class = {track_class!r}: must be one of {allowed}{where}")
     return value
 
 
@@ -134,7 +160,7 @@ def _check_int(value, name: str, minimum: int, extra: str = "") -> int:
 # ----------------------------------------------------------------------------
 # PSD
 # ----------------------------------------------------------------------------
-def psd(omega: np.ndarray, track_class: int) -> np.ndarray:
+def psd(omega: np.ndarray, track_class: int | str, family: str = "thesis") -> np.ndarray:
     """One-sided irregularity PSD (thesis Eq. A.1).
 
     Parameters
@@ -154,21 +180,30 @@ def psd(omega: np.ndarray, track_class: int) -> np.ndarray:
     ValueError
         If ``track_class`` is not a known class.
     """
-    p = CLASSES[_check_class(track_class)]
+    p = FAMILIES[family][_check_class(track_class, family)]
     om2 = np.square(np.asarray(omega, dtype=float))
+    if math.isinf(p["Omega_c"]):
+        return p["A_v"] / (om2 + p["Omega_r"] ** 2)
     oc2 = p["Omega_c"] ** 2
     return p["A_v"] * oc2 / ((om2 + p["Omega_r"] ** 2) * (om2 + oc2))
 
 
-def psd_integral(omega: np.ndarray, track_class: int) -> np.ndarray:
-    """Antiderivative ``int_0^omega S dOmega`` in closed form (partial fractions), m^2."""
-    p = CLASSES[_check_class(track_class)]
-    wr, wc = p["Omega_r"], p["Omega_c"]
+def psd_integral(omega: np.ndarray, track_class: int | str, family: str = "thesis") -> np.ndarray:
+    """An antiderivative of S in closed form (partial fractions) [m^2]: differences of it are
+    band integrals.  With Omega_r = 0 it diverges at 0, which no band reaches."""
+    p = FAMILIES[family][_check_class(track_class, family)]
+    wr, wc, a = p["Omega_r"], p["Omega_c"], p["A_v"]
     om = np.asarray(omega, dtype=float)
-    return p["A_v"] * wc**2 / (wc**2 - wr**2) * (np.arctan(om / wr) / wr - np.arctan(om / wc) / wc)
+    low = np.arctan(om / wr) / wr if wr > 0 else -1.0 / om      # the 1 / (Omega^2 + Omega_r^2) term
+    if math.isinf(wc):
+        return a * low
+    if wr > 0:
+        return a * wc**2 / (wc**2 - wr**2) * (np.arctan(om / wr) / wr - np.arctan(om / wc) / wc)
+    return a * (low - np.arctan(om / wc) / wc)
 
 
-def band_variance(track_class: int, omega_l: float = OMEGA_L, omega_u: float = OMEGA_U) -> float:
+def band_variance(track_class: int | str, omega_l: float = OMEGA_L, omega_u: float = OMEGA_U,
+                  family: str = "thesis") -> float:
     """Variance ``int_{omega_l}^{omega_u} S(Omega) dOmega`` (m^2) by ``scipy.integrate.quad``.
 
     Parameters
@@ -183,13 +218,13 @@ def band_variance(track_class: int, omega_l: float = OMEGA_L, omega_u: float = O
     float
         Band variance of the one-sided PSD in m^2.
     """
-    cls = _check_class(track_class)
+    cls = _check_class(track_class, family)
     lo, hi = _check_band(omega_l, omega_u)
-    p = CLASSES[cls]
+    p = FAMILIES[family][cls]
     # break points at the two corner frequencies help quad with the sharp low-frequency peak
     pts = [w for w in (p["Omega_r"], p["Omega_c"]) if lo < w < hi]
     val, _ = integrate.quad(
-        lambda w: float(psd(w, cls)), lo, hi, points=pts or None, limit=200, epsabs=0.0, epsrel=1e-12
+        lambda w: float(psd(w, cls, family)), lo, hi, points=pts or None, limit=200, epsabs=0.0, epsrel=1e-12
     )
     return float(val)
 
@@ -211,12 +246,13 @@ def _harmonic_indices(omega_l: float, omega_u: float, n_harmonics: int) -> tuple
 
 
 def generate_profile(
-    track_class: int,
+    track_class: int | str,
     seed: int,
     omega_l: float = OMEGA_L,
     omega_u: float = OMEGA_U,
     n_harmonics: int = N_HARMONICS,
     n_grid: int = N_GRID,
+    family: str = "thesis",
 ) -> Profile:
     """Random irregularity profile of a class by the spectral representation.
 
@@ -246,7 +282,7 @@ def generate_profile(
     ValueError
         For an unknown class or out-of-range parameters (message names the key).
     """
-    cls = _check_class(track_class)
+    cls = _check_class(track_class, family)
     seed_i = _check_int(seed, "track.seed", 0)
     lo, hi = _check_band(omega_l, omega_u)
     nh = _check_int(n_harmonics, "track.n_harmonics", 1)
@@ -257,12 +293,13 @@ def generate_profile(
             f"track.n_grid = {n_grid!r}: must be an integer > 2 * n_max = {2 * n_max} "
             "(highest harmonic index below Nyquist)"
         )
-    return _generate_cached(cls, seed_i, lo, hi, nh, ng)
+    return _generate_cached(cls, seed_i, lo, hi, nh, ng, family)
 
 
 @lru_cache(maxsize=_CACHE_SIZE)
 def _generate_cached(
-    track_class: int, seed: int, omega_l: float, omega_u: float, n_harmonics: int, n_grid: int
+    track_class: int | str, seed: int, omega_l: float, omega_u: float, n_harmonics: int, n_grid: int,
+    family: str = "thesis",
 ) -> Profile:
     d_omega, n = _harmonic_indices(omega_l, omega_u, n_harmonics)
     period = 2.0 * math.pi / d_omega
@@ -271,7 +308,7 @@ def _generate_cached(
     # profile variance equals the band integral (no Riemann or band-edge error)
     edges_lo = np.maximum(omegas - 0.5 * d_omega, omega_l)
     edges_hi = np.minimum(omegas + 0.5 * d_omega, omega_u)
-    cell = psd_integral(edges_hi, track_class) - psd_integral(edges_lo, track_class)
+    cell = psd_integral(edges_hi, track_class, family) - psd_integral(edges_lo, track_class, family)
     amplitudes = np.sqrt(2.0 * cell)
     phases = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, size=n.size)
 
@@ -338,13 +375,19 @@ def profile_direct(
 
 
 def build(node: Node) -> Profile:
+    family = node.choice("family", tuple(FAMILIES), default="thesis")
+    classes = FAMILIES[family]
     cls = node.get("irregularity_class")
-    if cls not in CLASSES or isinstance(cls, bool) or (isinstance(cls, float) and not cls.is_integer()):
-        raise ConfigError(f"{node.key('irregularity_class')} = {cls!r}: must be one of "
-                          f"{', '.join(str(c) for c in CLASSES)}")
+    if isinstance(cls, float) and cls.is_integer():
+        cls = int(cls)
+    if isinstance(cls, bool) or cls not in classes:
+        where = f" (family {family})" if family != "thesis" else ""
+        raise ConfigError(f"{node.key('irregularity_class')} = {node.get('irregularity_class')!r}: must be one of "
+                          f"{', '.join(str(c) for c in classes)}{where}")
     try:
         return generate_profile(
-            int(cls), node.integer("seed", ge=0, default=0), node.number("omega_l", gt=0, default=OMEGA_L),
-            node.number("omega_u", gt=0, default=OMEGA_U), node.integer("n_harmonics", ge=1, default=N_HARMONICS))
+            cls, node.integer("seed", ge=0, default=0), node.number("omega_l", gt=0, default=OMEGA_L),
+            node.number("omega_u", gt=0, default=OMEGA_U), node.integer("n_harmonics", ge=1, default=N_HARMONICS),
+            family=family)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
