@@ -8,6 +8,7 @@ unstable state) also exits 2 and removes what Hydra wrote into a run dir that ho
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import Callable
@@ -17,7 +18,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from .config import CONF_PATH, compose
-from .rundir import LOCK, Busy, check_free, exclusive, replace, temporary, write_hydra_dir
+from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
 from .validate import ConfigError
 
 USER_ERRORS = (ConfigError, FloatingPointError)
@@ -102,12 +103,11 @@ def _exit(prog: str, exc: BaseException) -> None:
 
 def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) -> None:
     """Exit 2.  A run dir without a result keeps nothing of this attempt (the log Hydra opened,
-    the lock file); a busy run dir is not touched at all; ``.hydra/`` is only ever written
+    the lock is removed with its release); a busy run dir is not touched at all; ``.hydra/`` is only ever written
     after a success, so an earlier run's record stays as it was."""
     if not isinstance(exc, Busy) and not (run_dir / result).exists():
         logging.shutdown()
-        for name in (f"{prog}.log", LOCK):
-            (run_dir / name).unlink(missing_ok=True)
+        (run_dir / f"{prog}.log").unlink(missing_ok=True)
         try:
             run_dir.rmdir()   # only if now empty
         except OSError:
@@ -134,7 +134,7 @@ def _run(cfg: DictConfig) -> None:
             tmp = temporary(out)
             try:
                 ds.to_netcdf(tmp, engine="h5netcdf")
-                replace(tmp, out)
+                os.replace(tmp, out)
             finally:
                 tmp.unlink(missing_ok=True)     # gone already after a successful replace
             write_hydra_dir(run_dir, cfg)

@@ -82,13 +82,12 @@ def run_memory(n_steps: float, n_q: int, n_v: int, n_w: int) -> float:
 
 
 def check_run_size(duration: float, dt: float, n_q: int, n_v: int, n_w: int,
-                   budget_gb: float = MEMORY_BUDGET_GB) -> int:
-    """The number of time steps of a run, after checking that its memory fits the budget
-    [GiB]; ConfigError naming the keys that set the size otherwise."""
+                   budget_gb: float = MEMORY_BUDGET_GB) -> None:
+    """Check that a run of ``duration`` [s] at ``dt`` fits the memory budget [GiB]; ConfigError
+    naming the keys that set the size otherwise."""
     n_steps = duration / dt
     need = run_memory(n_steps, n_q, n_v, n_w) / 2**30 if np.isfinite(n_steps) else np.inf
     if not need <= budget_gb:
         raise ConfigError(f"the run needs about {n_steps:.3g} time steps ({duration:.4g} s at dt = {dt:.3g} s) and "
                           f"{need:.3g} GiB, more than solver.memory_budget_gb = {budget_gb:g}: raise speed_kmh, "
                           "coarsen solver.dt, shorten solver.free_vibration_s, or raise solver.memory_budget_gb")
-    return int(math.ceil(n_steps - 1e-9))

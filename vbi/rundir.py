@@ -6,7 +6,7 @@
   and a second process on a busy dir stops at once with the holder's pid, command and start
   time.
 - :func:`temporary` names a temporary file unique to this process beside its target, and
-  :func:`replace` moves it into place atomically, so a reader never sees a half-written file
+  ``os.replace`` moves it into place atomically, so a reader never sees a half-written file
   and a failed run leaves an existing file as it was.
 - :func:`write_hydra_dir` writes Hydra's record of a run (``.hydra/``: config, hydra config,
   overrides) only once the run has succeeded, replacing an older record in one rename.
@@ -40,11 +40,6 @@ def temporary(path: str | Path) -> Path:
     """A temporary name beside ``path``, unique to this process and call."""
     p = Path(path)
     return p.with_name(f".{p.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
-
-
-def replace(tmp: str | Path, path: str | Path) -> None:
-    """Move a finished temporary file (or directory) into place in one step."""
-    os.replace(tmp, path)
 
 
 @contextmanager

@@ -43,6 +43,10 @@ class RunParts:
     profile: Profile
     memory_budget: float         # [GiB] solver.memory_budget_gb
 
+    def duration(self, bridge_length: float) -> float:
+        """Simulated time [s]: the vehicle on and off the bridge, then the free-vibration tail."""
+        return (bridge_length + float(np.max(self.vehicle.axle_offsets))) / self.speed + free_vibration(self)
+
 
 def plain(cfg: DictConfig | dict) -> dict:
     """A resolved plain-dict copy of a configuration (fast lookups, no OmegaConf nodes)."""
@@ -90,8 +94,8 @@ def build_system(cfg: DictConfig | dict) -> System:
                                              p.speed, p.profile.omega_max)
     bridge = build_bridge(cfg, f_max)
     dt = discretisation.time_step(f_max, p.dt)
-    duration = (bridge.length + float(np.max(p.vehicle.axle_offsets))) / p.speed + free_vibration(p)
-    discretisation.check_run_size(duration, dt, bridge.n_q, p.vehicle.n_dofs, p.vehicle.n_wheels, p.memory_budget)
+    discretisation.check_run_size(p.duration(bridge.length), dt, bridge.n_q, p.vehicle.n_dofs, p.vehicle.n_wheels,
+                                  p.memory_budget)
     return assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma)
 
 
@@ -104,7 +108,7 @@ def run_duration(cfg: DictConfig | dict) -> float:
     """Simulated time of a configuration [s] (vehicle on and off the bridge plus the free-vibration
     tail), without building the system: studies size their common history grid with it."""
     p = validate(cfg)
-    return (p.coarse.length + float(np.max(p.vehicle.axle_offsets))) / p.speed + free_vibration(p)
+    return p.duration(p.coarse.length)
 
 
 @dataclass
