@@ -38,7 +38,7 @@ class Profile:
         on ``x_grid``.
     period : float
         Period (sampling length ``L_s``) in m.
-    track_class, seed : int or None
+    track_class, seed : class key of its PSD family (an int or a name) and seed, or None
         Generation parameters (``None`` for the smooth profile).
     omegas, amplitudes, phases : numpy.ndarray
         Harmonics ``Omega_n`` (rad/m), ``A_n`` (m), ``phi_n`` (rad); empty for smooth.
@@ -49,7 +49,7 @@ class Profile:
     dr: np.ndarray
     ddr: np.ndarray
     period: float
-    track_class: int | None = None
+    track_class: int | str | None = None
     seed: int | None = None
     omegas: np.ndarray = field(default_factory=_empty)
     amplitudes: np.ndarray = field(default_factory=_empty)
