@@ -1,18 +1,23 @@
 """Study throughput: ``sobol_rail_car`` at N = 256 (2560 rail-car runs) on 1 and 2 workers.
 
-Targets: >= 100 runs/s end to end on 2 workers (store writes included) and >= 1.7x
-from 1 to 2 workers.  Reported: the evaluation rate (first batch submitted to last batch
-written) and the wall time including the LocalCluster start and the sensitivity analysis.
+Targets: >= 350 runs/s on 2 workers (store writes included) and >= 1.8x from 1 to 2
+workers.  Reported: the evaluation rate (first batch submitted to last batch written; the
+workers import vbi while the LocalCluster starts) and the wall time including the cluster
+start and the sensitivity analysis.
 Run: ``make bench`` (or ``.venv/bin/python benchmarks/bench_study.py [N]``).
 """
 from __future__ import annotations
 
+import logging
 import sys
 import tempfile
 import time
 
 from vbi.study import compose_study, load_study, run_study
 from vbi.study.runner import log
+
+TARGET_RATE = 350      # runs/s on 2 workers
+TARGET_SCALING = 1.8   # evaluation rate, 2 workers against 1
 
 
 class _Rate:
@@ -22,9 +27,11 @@ class _Rate:
         self.rate = float("nan")
 
     def __call__(self, record):
-        if record.getMessage().startswith("evaluated at"):
-            self.rate = float(record.getMessage().split()[2])
-        return True
+        msg = record.getMessage()
+        if msg.startswith("evaluated at"):
+            self.rate = float(msg.split()[2])
+        # the index tables and convergence of the analysis are the study's output, not the benchmark's
+        return record.levelno > logging.INFO or msg.startswith(("evaluated at", "started a LocalCluster"))
 
 
 def bench(n: int, workers: int) -> tuple[float, float, int]:
@@ -41,18 +48,17 @@ def bench(n: int, workers: int) -> tuple[float, float, int]:
 
 
 def main() -> None:
-    import logging
-
     logging.basicConfig(level=logging.WARNING)
     log.setLevel(logging.INFO)
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 256
     bench(8, 1)   # warm the numba cache on disk (first run of a fresh clone compiles)
     res = {w: bench(n, w) for w in (1, 2)}
     for w, (rate, wall, runs) in res.items():
-        print(f"sobol_rail_car N={n}: {runs} runs on {w} worker(s): {rate:7.1f} runs/s evaluation, "
+        target = f" (target >= {TARGET_RATE} on 2)" if w == 2 else ""
+        print(f"sobol_rail_car N={n}: {runs} runs on {w} worker(s): {rate:7.1f} runs/s evaluation{target}, "
               f"{runs / wall:7.1f} runs/s wall ({wall:.1f} s incl. cluster start and sensitivity)")
-    print(f"scaling 1 -> 2 workers: {res[2][0] / res[1][0]:.2f}x (evaluation), "
-          f"{res[1][1] / res[2][1]:.2f}x (wall)")
+    print(f"scaling 1 -> 2 workers: {res[2][0] / res[1][0]:.2f}x evaluation (target >= {TARGET_SCALING}x), "
+          f"{res[1][1] / res[2][1]:.2f}x wall")
 
 
 if __name__ == "__main__":

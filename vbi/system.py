@@ -126,7 +126,7 @@ def contact_frequency(vehicle: Vehicle) -> float:
     """Highest frequency [Hz] of a wheel on its contact spring under its static load (0: rigid)."""
     if vehicle.contact.rigid:
         return 0.0
-    _, loads = vehicle.static_state(np.zeros(vehicle.n_wheels))
+    _, loads = vehicle.reference_state()
     return contact_law_frequency(vehicle.contact, loads, vehicle.wheel_mass)
 
 
@@ -238,7 +238,7 @@ def assemble_system(bridge: BridgeModel, vehicle: Vehicle, profile, speed: float
     t = dt * np.arange(n_steps + 1)
     speeds, accelerations = motion.speed(t), motion.acceleration(t)
     geo = geometry(bridge, profile, motion.travel(t), start)
-    u_ref, static_loads = vehicle.static_state(np.zeros(vehicle.n_wheels))
+    u_ref, static_loads = vehicle.reference_state()
     f0 = None
     if vehicle.contact.rigid:
         u0, _ = vehicle.static_state(geo.r[0, :, 0])

@@ -333,8 +333,10 @@ def dask_client(spec: StudySpec) -> Iterator:
             client.close()
         return
     host = local_host()
+    # the workers import the study code while they start (about 0.5 s each), not inside their first batch
     cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
-                           silence_logs=logging.WARNING, **local_cluster_kwargs(host, dashboard=True))
+                           silence_logs=logging.WARNING, preload=["vbi.study.runner"],
+                           **local_cluster_kwargs(host, dashboard=True))
     client = Client(cluster)
     log.info("started a LocalCluster of %d worker processes on %s (dashboard %s)", spec.workers, host,
              client.dashboard_link)

@@ -434,12 +434,16 @@ def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
     if untrusted:
         warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
                       stacklevel=3)
-    ds = xr.open_zarr(masked_store(p, report) if untrusted else p, consolidated=True)
+    # opened without dask: the small per-sample variables are read whole, one zarr read each (through
+    # dask, one task per chunk, it takes three times as long); the rest become dask arrays on the store's chunks
+    ds = xr.open_zarr(masked_store(p, report) if untrusted else p, consolidated=True, chunks=None)
     factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
     ds = ds.set_coords([f for f in factors if f in ds.data_vars])
-    for var in ds.variables.values():
+    for name, var in ds.variables.items():
         if set(var.dims) <= {"sample", "parameter", "realization", "statistic"}:
             var.load()
+        elif name not in ds.xindexes:
+            ds[name] = ds[name].chunk(var.encoding.get("preferred_chunks", {}))
     if report is not None and report.state == "checked":
         ds.attrs["verification"] = report.summary().splitlines()[0]
     return ds

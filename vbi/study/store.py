@@ -46,6 +46,7 @@ attribute: it is read with a warning that it cannot be verified, and is not resu
 """
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import json
 import os
@@ -60,6 +61,7 @@ import dask.array as da
 import numpy as np
 import xarray as xr
 import zarr
+from zarr.core.sync import sync as zarr_sync
 
 from .. import __version__
 from ..results import N_ORDERS, SIGN_CONVENTION
@@ -367,22 +369,32 @@ def write_region(path: Path, start: int, arrays: dict[str, np.ndarray], status: 
                  errors: np.ndarray) -> None:
     """Write one batch: outputs and errors first, ``status``, then the batch's record (its
     commit: sizes and sha256 of the chunk files just written)."""
-    group = zarr.open_group(str(path), mode="r+", zarr_format=ZARR_FORMAT)
     record = batch_record(path, start)
     # uncommitted while rewriting: an interrupted rewrite reads as pending, not as damaged
     record.unlink(missing_ok=True)
     stop = start + status.size
-    for name, arr in arrays.items():
-        group[name][start:stop] = arr
-    group["error"][start:stop] = errors
-    group["status"][start:stop] = status
+    layout = zarr_sync(_write_chunks(path, start, stop, {**arrays, "error": errors}, status))
     files = {}
-    for name in [*arrays, "error", "status"]:
-        arr = group[name]
-        key = _chunk_pattern(name, arr.ndim, arr.metadata.dimension_separator).format(start // arr.chunks[0])
+    for name, (ndim, separator, chunk) in layout.items():
+        key = _chunk_pattern(name, ndim, separator).format(start // chunk)
         files[key] = file_digest(path / key)
     replace_atomically(record, _dumps({"format": RECORD_FORMAT, "start": int(start), "stop": int(stop),
                                        "files": files}))
+
+
+async def _write_chunks(path: Path, start: int, stop: int, data: dict[str, np.ndarray],
+                        status: np.ndarray) -> dict[str, tuple[int, str, int]]:
+    """The chunk writes of :func:`write_region`, concurrently on zarr's event loop (one array at a
+    time costs a round trip to it each, about 1.5 ms); ``status`` only once the others are written.
+    Returns each array's (ndim, dimension separator, chunk length)."""
+    names = [*data, "status"]
+    arrays = dict(zip(names, await asyncio.gather(*(
+        zarr.api.asynchronous.open_array(store=str(path), path=name, mode="r+", zarr_format=ZARR_FORMAT)
+        for name in names))))
+    region = slice(start, stop)
+    await asyncio.gather(*(arrays[name].setitem(region, value) for name, value in data.items()))
+    await arrays["status"].setitem(region, status)
+    return {name: (arr.ndim, arr.metadata.dimension_separator, arr.chunks[0]) for name, arr in arrays.items()}
 
 
 def reset_batch(path: Path, start: int, report: VerifyReport) -> None:

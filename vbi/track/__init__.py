@@ -100,12 +100,19 @@ def _quintic(x, r_grid, dr_grid, ddr_grid, period, out):
     m = r_grid.shape[0]
     h = period / m
     for k in range(x.size):
-        u = np.mod(x[k], period) / h
+        xk = x[k]
+        # np.mod returns a position inside the period unchanged: skipping it there is exact (and
+        # much faster: it costs a third of the evaluation)
+        u = (xk if 0.0 <= xk < period else np.mod(xk, period)) / h
         fl = np.floor(u)
         t = u - fl
-        # mod may round up to exactly `period` (u == m); `% m` maps it to index 0
-        i = (int(fl) if np.isfinite(fl) else 0) % m
-        j = (i + 1) % m
+        # mod (or the division) may round up to exactly `period` (u == m): index 0 then
+        i = int(fl) if np.isfinite(fl) else 0
+        if i >= m or i < 0:
+            i %= m
+        j = i + 1
+        if j == m:
+            j = 0
         t2 = t * t
         t3 = t2 * t
         t4 = t3 * t

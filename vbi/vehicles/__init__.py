@@ -96,6 +96,12 @@ class Vehicle:
     def upper_dofs(self) -> np.ndarray:
         return np.setdiff1d(np.arange(self.n_dofs), self.contact_dofs)
 
+    @cached_property
+    def _static_blocks(self) -> tuple[np.ndarray, ...]:
+        # the partitions of K and the weight that every static solve reads (studies solve 3-4 per run)
+        up, w = self.upper_dofs, self.contact_dofs
+        return self.K[np.ix_(up, up)], self.K[np.ix_(up, w)], self.gravity[up], self.K[w], self.gravity[w]
+
     def static_state(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Static equilibrium with the wheels held at heights ``r`` (rigid ground + profile).
 
@@ -106,13 +112,23 @@ class Vehicle:
         """
         if self.forces is not None:
             return np.zeros(0), self.forces.astype(float).copy()
-        up, w = self.upper_dofs, self.contact_dofs
+        Kuu, Kuw, g_up, Kw, g_w = self._static_blocks
         u = np.zeros(self.n_dofs)
-        u[w] = r
-        if up.size:
-            u[up] = np.linalg.solve(self.K[np.ix_(up, up)], self.gravity[up] - self.K[np.ix_(up, w)] @ r)
-        lam = self.gravity[w] - self.K[w] @ u
+        u[self.contact_dofs] = r
+        if Kuu.size:
+            u[self.upper_dofs] = np.linalg.solve(Kuu, g_up - Kuw @ r)
+        lam = g_w - Kw @ u
         return u, lam
+
+    @cached_property
+    def _reference_state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.static_state(np.zeros(self.n_wheels))
+
+    def reference_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`static_state` on smooth rigid ground (every wheel at 0), computed once per vehicle:
+        the static equilibrium ``u_ref`` and the static wheel loads [N] (copies)."""
+        u, lam = self._reference_state
+        return u.copy(), lam.copy()
 
 
 def assemble(n: int, springs: list[tuple[float, dict[int, float]]]) -> np.ndarray:
