@@ -144,6 +144,25 @@ def fill_rows(B, elem_k, N_k, W, W1, W2):
             W2[j, i] = s2
 
 
+@njit(cache=True, inline="always")
+def fill_spring_rows(B, elem, N, k, W, W1):
+    """:func:`fill_rows` without ``W^b''`` for time step ``k`` of the tables ``elem``, ``N``: the
+    contact-spring loops need only ``W`` and ``W'`` (a third fewer products, inlined)."""
+    n_q, n_w = W.shape
+    for i in range(n_w):
+        e = elem[k, i]
+        for j in range(n_q):
+            s0 = 0.0
+            s1 = 0.0
+            if e >= 0:
+                for l in range(4):
+                    b = B[e, l, j]
+                    s0 += N[k, i, 0, l] * b
+                    s1 += N[k, i, 1, l] * b
+            W[j, i] = s0
+            W1[j, i] = s1
+
+
 @njit(cache=True)
 def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, a, u_out, v_out, a_out):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile at

@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import compression, fill_rows, interface_forces, spring_force, wheel_state
+from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
 from ..newmark import (
     STEP_KERNELS,
     advance_into,
@@ -245,7 +245,6 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
         GAP[0, m] = z0[wdofs[m]] - r[0, m, 0]
     W = np.empty((n_q, n_w))
     W1 = np.empty((n_q, n_w))
-    W2 = np.empty((n_q, n_w))
     J = np.empty((n, n))
     R = np.empty(n)
     P = np.empty(n)
@@ -269,7 +268,7 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
         for i in range(n):
             pz[i] = a[1] * Z[k, i] + a[4] * Zd[k, i] + a[5] * Zdd[k, i]   # z'(t+dt) = a1 z - pz
             z[i] = Z[k, i]
-        fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
+        fill_spring_rows(B, elem, N, k + 1, W, W1)
         converged = False
         for it in range(50):
             big = 0.0      # the residual's terms: its round-off floor (wheel rows reach ~1e12 N)

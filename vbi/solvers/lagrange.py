@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import compression, fill_rows, interface_forces, wheel_state
+from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state
 from ..newmark import advance_into, effective_matrix, effective_rhs_into, start_histories
 from . import Histories, check_converged, contact_tolerance
 
@@ -187,7 +187,6 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
         GAP[0, m] = u0[wdofs[m]] - r[0, m, 0]
     W = np.empty((n_q, n_w))
     W1 = np.empty((n_q, n_w))
-    W2 = np.empty((n_q, n_w))
     Y = np.empty((n_q, n_w))
     A = np.empty((n_w, n_w))
     Ad = np.empty((n_w, n_w))
@@ -201,7 +200,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
         for i in range(n_v):
             Fv[i] += fv[i]
         _matvec(Kvinv, Fv, uvt)
-        fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
+        fill_spring_rows(B, elem, N, k + 1, W, W1)
         if diag:
             # modal bridge: mass, damping and effective matrices are diagonal, O(n_q) per wheel
             for i in range(n_q):
