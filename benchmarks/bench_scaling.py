@@ -5,7 +5,9 @@ steps (the README's cost tables).  Warm, 2-core machine; each figure is the best
   200 km/h on the 25 m thesis bridge; ``lagrange``, ``coupled`` and ``moving_load``;
 - modes: the rail car at 200 km/h with ``bridge.modes`` 5, 10, 20, 40 and the full FE model
   (``lagrange``, ``coupled``, ``embs``);
-- time steps: the rail car with ``solver.dt`` 1, 1/2, 1/4, 1/8 of the automatic one.
+- time steps: the rail car with ``solver.dt`` 1, 1/2, 1/4, 1/8 of the automatic one;
+- a train of 4 rail cars (``vehicle=train vehicle.n_cars=4``) against one car, end to end
+  (target: <= 4x one car).
 
 Columns: steps, the end-to-end ``vbi.simulate`` time and the solver's own (the compiled loop and
 its set-up), and the solver time per step.  Run: ``.venv/bin/python benchmarks/bench_scaling.py``.
@@ -23,6 +25,7 @@ import vbi  # noqa: E402
 from vbi.solvers import solve  # noqa: E402
 from vbi.system import build_system, plain  # noqa: E402
 
+TARGET_TRAIN = 4.0   # a 4-car train of 10-DOF cars against one car, end to end
 CAR = {"preset": "sprung_mass", "wheel_mass": 300.0, "damping": 2.0e4, "coupling": 5.0}
 
 
@@ -68,7 +71,20 @@ def steps() -> None:
             _row(f"1/{k}", cfg, method)
 
 
+def train() -> None:
+    print("\nrail_car_10dof at 200 km/h on thesis_25m, end to end (vbi.simulate):")
+    one = plain(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
+    four = plain(vbi.compose(["vehicle=train", "vehicle.n_cars=4", "speed_kmh=200"]))
+    for method in ("lagrange", "coupled"):
+        sol = plain(vbi.compose([f"solver={method}"]))["solver"]
+        ms = [best_ms(lambda cfg=cfg: vbi.simulate({**cfg, "solver": sol}), repeat=3, number=2) for cfg in (one, four)]
+        steps = [build_system(cfg).t.size for cfg in (one, four)]
+        print(f"{method:<9} one car {ms[0]:6.1f} ms ({steps[0]} steps), 4 cars {ms[1]:6.1f} ms ({steps[1]} steps): "
+              f"{ms[1] / ms[0]:.1f}x (target <= {TARGET_TRAIN:g}x)")
+
+
 if __name__ == "__main__":
     axles()
     modes()
     steps()
+    train()

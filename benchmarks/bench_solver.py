@@ -3,7 +3,8 @@
 Run with ``make bench`` (or ``.venv/bin/python benchmarks/bench_solver.py``).  Reports the
 end-to-end ``vbi.simulate`` time (config validation, model build from the per-process cache,
 solve, dataset) and the solver-only time, for each solver and for the full FE bridge.
-Target: <= 10 ms per run end to end for the default solver on a 2-core machine.
+Targets (end to end, modal bridge): ``lagrange`` <= 2 ms, ``coupled`` and ``embs`` <= 10 ms; the
+time loop <= 1.2 us per step.
 
 The contact-law table times the same run with ``vehicle.contact`` = rigid, hertz and linear for
 the two solvers that support them, each at its automatic discretisation (a contact spring adds
@@ -26,6 +27,8 @@ import numpy as np
 
 CASE = ["vehicle=rail_car_10dof", "speed_kmh=200", "bridge=thesis_25m"]
 METHODS = ("lagrange", "coupled", "embs", "moving_load")
+TARGET_MS = {"lagrange": 2.0, "coupled": 10.0, "embs": 10.0}   # end to end, modal bridge
+TARGET_US_PER_STEP = 1.2                                       # the lagrange time loop
 
 # run in the child process: import time, then the first vbi.simulate of one solver
 _FIRST_RUN = """
@@ -56,7 +59,8 @@ def warm() -> None:
     from vbi.system import build_system
 
     print(f"case: {' '.join(CASE)}")
-    print(f"{'solver':<12} {'bridge':<14} {'steps':>6} {'simulate ms':>12} {'solve ms':>9} {'peak mm':>9}")
+    print(f"{'solver':<12} {'bridge':<14} {'steps':>6} {'simulate ms':>12} {'target':>7} {'solve ms':>9} "
+          f"{'us/step':>8} {'peak mm':>9}")
     for extra, label in (([], "modal (auto)"), (["bridge.modes=full"], "full FE")):
         for method in METHODS:
             cfg = vbi.compose([*CASE, f"solver={method}", *extra])
@@ -64,8 +68,10 @@ def warm() -> None:
             ds = vbi.simulate(cfg)
             t_sim = best_ms(lambda cfg=cfg: vbi.simulate(cfg))
             t_solve = best_ms(lambda system=system, method=method: solve(system, method))
-            print(f"{method:<12} {label:<14} {system.t.size:>6} {t_sim:>12.2f} {t_solve:>9.2f} "
-                  f"{float(ds.peak_midspan_displacement) * 1e3:>9.4f}")
+            target = f"<= {TARGET_MS[method]:g}" if method in TARGET_MS and not extra else ""
+            print(f"{method:<12} {label:<14} {system.t.size:>6} {t_sim:>12.2f} {target:>7} {t_solve:>9.2f} "
+                  f"{1e3 * t_solve / (system.t.size - 1):>8.2f} {float(ds.peak_midspan_displacement) * 1e3:>9.4f}")
+    print(f"(target for the lagrange time loop: <= {TARGET_US_PER_STEP} us/step)")
 
 
 def contact_laws() -> None:
