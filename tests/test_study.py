@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+import dask.array
 import numpy as np
 import pytest
 import xarray as xr
@@ -144,6 +145,9 @@ def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
     assert ds.sizes["sample"] == 2 * 2 * 2 and set(ds.status.values) == {DONE}
     # per-sample values are loaded (selection and groupby work), the factors are coordinates
     assert isinstance(ds.daf.data, np.ndarray) and "speed_kmh" in ds.coords and "stiffness" in ds.coords
+    # histories stay lazy, one dask chunk per stored batch
+    assert isinstance(ds.midspan_displacement.data, dask.array.Array)
+    assert ds.midspan_displacement.chunks[0][0] == min(spec.batch_size, ds.sizes["sample"])
     for var in [*ds.data_vars.values(), *ds.coords.values()]:
         assert var.attrs.get("units") and var.attrs.get("long_name"), var.name
     assert ds.speed_kmh.attrs["units"] == "km/h" and ds.stiffness.attrs["units"] == "N m-1"
