@@ -62,7 +62,7 @@ from .. import discretisation
 from ..tables import Columns, data_file, read_columns
 from ..validate import ConfigError, Node
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff
-from .beam import NodeLine
+from .beam import NodeLine, damped
 
 KEYS = ("mass_matrix", "stiffness_matrix", "damping_matrix", "deck", "vertical_up", "rotation_sign", "modes",
         "span", "damping_ratio", "damping_model", "en_damping", "en_additional_damping", "output_x")
@@ -633,9 +633,7 @@ def build(node: Node, f_max: float | None) -> BridgeModel:
         return reduced                    # damped by the imported matrix (reduced_model)
     zeta, model = damping_of(Node({k: v for k, v in s.damping if v is not None}, node.prefix),
                              s.span if s.span is not None else length)
-    if zeta == 0 and model == reduced.damping_model:
-        return reduced
-    return reduced.with_damping(zeta, model)
+    return damped(reduced, zeta, model)
 
 
 @lru_cache(maxsize=64)
