@@ -5,6 +5,7 @@ started on loopback.  Results are compared with direct ``vbi.simulate`` runs (rt
 same deterministic computation in another process; BLAS threading may reorder sums).
 """
 import os
+import shutil
 import signal
 import subprocess
 import threading
@@ -167,6 +168,14 @@ def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
     # the slow (100 km/h) samples fill the grid; the fast ones are NaN after their end
     assert np.isnan(ds.midspan_displacement.sel(sample=ds.speed_kmh == 200).values[:, -1]).all()
     assert not np.isnan(ds.midspan_displacement.sel(sample=ds.speed_kmh == 100).values[:, -2]).any()
+    # the per-sample variables are in memory: they read the same with the store gone (a lazy one would
+    # read its fill value)
+    small = [k for k, v in ds.variables.items() if set(v.dims) <= {"sample", "parameter"}]
+    assert {"daf", "error", "design_matrix", "status"} <= set(small)
+    expected = {k: v.values.copy() for k, v in vbi.open_study(tmp_path)[small].variables.items()}
+    shutil.rmtree(tmp_path / STORE)
+    for k in small:
+        np.testing.assert_array_equal(ds[k].values, expected[k], err_msg=k)
 
 
 def test_ishigami_through_the_whole_pipeline(studies, dask_cluster, tmp_path):

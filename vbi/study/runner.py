@@ -439,11 +439,12 @@ def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
     ds = xr.open_zarr(masked_store(p, report) if untrusted else p, consolidated=True, chunks=None)
     factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
     ds = ds.set_coords([f for f in factors if f in ds.data_vars])
-    for name, var in ds.variables.items():
-        if set(var.dims) <= {"sample", "parameter", "realization", "statistic"}:
+    small = {"sample", "parameter", "realization", "statistic"}
+    for name in [k for k, v in ds.variables.items() if not set(v.dims) <= small and k not in ds.xindexes]:
+        ds[name] = ds[name].chunk(ds[name].encoding.get("preferred_chunks", {}))
+    for var in ds.variables.values():      # after the assignments above, which replace variables
+        if set(var.dims) <= small:
             var.load()
-        elif name not in ds.xindexes:
-            ds[name] = ds[name].chunk(var.encoding.get("preferred_chunks", {}))
     if report is not None and report.state == "checked":
         ds.attrs["verification"] = report.summary().splitlines()[0]
     return ds

@@ -98,7 +98,7 @@ class Vehicle:
 
     @cached_property
     def _static_blocks(self) -> tuple[np.ndarray, ...]:
-        # the partitions of K and the weight that every static solve reads (studies solve 3-4 per run)
+        # the partitions of K and the weight that every static solve reads (two to four per run)
         up, w = self.upper_dofs, self.contact_dofs
         return self.K[np.ix_(up, up)], self.K[np.ix_(up, w)], self.gravity[up], self.K[w], self.gravity[w]
 
