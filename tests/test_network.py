@@ -91,7 +91,8 @@ if __name__ == "__main__":      # the nannies start their workers by spawning: i
         ctx = _client(DaskLauncher(scheduler=None, n_workers=2))
     with ctx as client:
         client.run(os.getpid)                 # every worker answers: all servers are up
-        print("ready", client.dashboard_link or "-", flush=True)
+        trim = set(client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_", "unset")).values())
+        print("ready", client.dashboard_link or "-", *sorted(trim), flush=True)
         sys.stdin.readline()
 '''
 
@@ -129,6 +130,8 @@ def test_local_cluster_servers_listen_on_loopback_only(tmp_path, kind):
     # scheduler, its HTTP server (dashboard or health/metrics), 2 nannies, 2 workers (+ their HTTP)
     assert len(local) >= 6, local
     assert [a for a in local if not _loopback(a)] == [], local
+    # the workers keep glibc's allocator defaults (Dask's trim setting would re-map every large array)
+    assert ready.split()[2:] == ["unset"], ready
     if kind == "study":
         port = re.search(r"http://127\.0\.0\.1:(\d+)/", ready).group(1)   # the dashboard, on loopback
         assert f"127.0.0.1:{port}" in local

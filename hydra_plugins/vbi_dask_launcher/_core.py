@@ -201,6 +201,7 @@ def _quiet_distributed_logs() -> Iterator[None]:
 @contextmanager
 def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
     """The client to submit to; closes only what it created itself."""
+    import dask
     from dask.utils import parse_timedelta
     from distributed import Client, LocalCluster, worker_client
 
@@ -261,8 +262,9 @@ def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
         kwargs = cluster.local_cluster_kwargs(cluster.local_host(), dashboard=False)
     except ConfigError as exc:
         raise DaskLauncherError(str(exc)) from None
-    with LocalCluster(n_workers=launcher.n_workers, threads_per_worker=launcher.threads_per_worker,
-                      processes=True, **kwargs) as local, \
+    with dask.config.set(cluster.WORKER_ENVIRON), \
+            LocalCluster(n_workers=launcher.n_workers, threads_per_worker=launcher.threads_per_worker,
+                         processes=True, **kwargs) as local, \
             Client(local) as client:
         log.info(f"Dask launcher: started a local Dask cluster at {local.scheduler_address} "
                  f"({launcher.n_workers} worker processes x {launcher.threads_per_worker} threads)")

@@ -43,6 +43,12 @@ ADDRESS_FORM = "tcp://host:8786 (or tls://, ws://, wss:// with a host and a port
 # model each) and start-up time; a few per core are still allowed for samples that wait on store
 # writes, and a mistyped count (1000000) stops here instead of exhausting the machine's memory.
 WORKERS_PER_CORE = 4
+# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which also pins glibc's mmap threshold
+# at 128 KiB: every per-sample array above it (contact tables, histories: several MiB a sample)
+# is then mapped and zero-filled afresh and unmapped when freed, about 15 % of a sample's cost.
+# A study's worker allocates the same sizes sample after sample, so glibc's own defaults reuse
+# that memory; a MALLOC_TRIM_THRESHOLD_ of the user's environment is still inherited.
+WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 _HOSTNAME = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)(\.(?!-)[A-Za-z0-9-]{1,63}(?<!-))*\.?")
 # the probe's own limit, this much past the timeout: Dask's connect, limited to the timeout, then
 # reports a refused or unreachable address itself, with its cause
@@ -297,6 +303,7 @@ def dask_client(spec: StudySpec) -> Iterator:
     ``$DASK_SCHEDULER_ADDRESS``), the cluster of the current worker when the study itself runs
     in a Dask task (Hydra's dask launcher), else a LocalCluster of ``study.workers`` processes
     listening on loopback (or ``$VBI_DASK_HOST``)."""
+    import dask
     from distributed import Client, LocalCluster, get_client, get_worker, secede
 
     logging.getLogger("distributed").setLevel(logging.WARNING)   # the study reports its own progress
@@ -334,9 +341,10 @@ def dask_client(spec: StudySpec) -> Iterator:
         return
     host = local_host()
     # the workers import the study code while they start (about 0.5 s each), not inside their first batch
-    cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
-                           silence_logs=logging.WARNING, preload=["vbi.study.runner"],
-                           **local_cluster_kwargs(host, dashboard=True))
+    with dask.config.set(WORKER_ENVIRON):
+        cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
+                               silence_logs=logging.WARNING, preload=["vbi.study.runner"],
+                               **local_cluster_kwargs(host, dashboard=True))
     client = Client(cluster)
     log.info("started a LocalCluster of %d worker processes on %s (dashboard %s)", spec.workers, host,
              client.dashboard_link)
