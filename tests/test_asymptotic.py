@@ -42,11 +42,13 @@ def test_truncation_error_falls_like_eps_to_the_order_plus_one():
 
 
 def test_order_zero_is_the_moving_mass_and_for_light_wheels_the_moving_load(run):
-    # no suspension (eps = 0): order 0 is exact, the coupled solution of a moving mass
+    # no suspension (eps = 0): order 0 is exact, the coupled solution of a moving mass; the two
+    # form the same operator in a different order, so they agree to the round-off accumulated
+    # over the run's 2271 steps (measured 2e-12 of the peak)
     exact = run(*MOVING_MASS, "solver=coupled")
     zero = run(*MOVING_MASS, "solver=asymptotic", "solver.order=0")
     ref = exact.midspan_displacement.values
-    np.testing.assert_allclose(zero.midspan_displacement.values, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+    np.testing.assert_allclose(zero.midspan_displacement.values, ref, rtol=0, atol=1e-11 * np.max(np.abs(ref)))
     # the thesis quarter car's 0.01 kg wheel: order 0 is the moving load (Eq. 3.64) to m_w / gm_b
     load = run("solver=moving_load")
     light = run("solver=asymptotic", "solver.order=0")

@@ -1,6 +1,6 @@
 """Newmark-beta time integration (thesis Appendix B): coefficients, the compiled pieces the
-solvers share (effective matrix and right-hand side, the velocity/acceleration update, a LAPACK
-solve, the initial acceleration and one step of a system whose matrices change every step) and a
+solvers share (effective matrix and right-hand side, the velocity/acceleration update, small
+dense products and an LU solve, and one step of a system whose matrices change every step) and a
 compiled loop for linear systems with constant matrices.
 
 With ``gamma = 1/2, beta = 1/4`` (average acceleration, the default) the scheme is unconditionally
@@ -10,16 +10,7 @@ stable, second-order accurate and free of numerical damping; it lengthens period
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types
-from numba.np.linalg import F_INT_nbtype, F_INT_nptype, ensure_lapack
-
-ensure_lapack()
-# LAPACK dgesv through the C wrapper numba's own np.linalg.solve calls (same routine, so the same
-# bits): compiling numba's np.linalg.solve costs ~3 s on a first run, mostly its error messages
-_xgesv = types.ExternalFunction("numba_xgesv", types.intc(
-    types.char, types.intp, types.intp, types.CPointer(types.float64), types.intp,
-    types.CPointer(F_INT_nbtype), types.CPointer(types.float64), types.intp))
-_KIND_D = ord("d")
+from numba import njit
 
 
 def coefficients(dt: float, beta: float = 0.25, gamma: float = 0.5) -> np.ndarray:
@@ -49,26 +40,6 @@ def effective_matrix(a, M, C, K):
 
 
 @njit(cache=True)
-def effective_rhs(a, M, C, u, v, acc):
-    """``M (a0 u + a2 v + a3 acc) + C (a1 u + a4 v + a5 acc)``, the history part of P_eff (B.8)."""
-    n = u.size
-    h = np.empty(n)
-    c = np.empty(n)
-    for j in range(n):
-        h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
-        c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
-    # BLAS products (the time-varying solvers' results depend on their rounding), as np.dot with
-    # an output array: ``@`` would compile an allocating wrapper around it as well
-    out = np.empty(n)
-    Cc = np.empty(n)
-    np.dot(M, h, out)
-    np.dot(C, c, Cc)
-    for i in range(n):
-        out[i] += Cc[i]
-    return out
-
-
-@njit(cache=True)
 def advance(a, u_new, u, v, acc):
     """Velocity and acceleration at t + dt from the new displacement (Eqs. B.4, B.5)."""
     v_new = np.empty(u.size)
@@ -80,8 +51,8 @@ def advance(a, u_new, u, v, acc):
 # inlined: as calls, the row views hot loops pass in cost reference counting at every step
 @njit(cache=True, inline="always")
 def effective_rhs_into(a, M, C, u, v, acc, h, c, out):
-    """:func:`effective_rhs` written into ``out`` without allocation (``h``, ``c``: work arrays);
-    for hot loops on small systems (the products are plain loops, not BLAS)."""
+    """``M (a0 u + a2 v + a3 acc) + C (a1 u + a4 v + a5 acc)``, the history part of P_eff (B.8),
+    written into ``out`` (``h``, ``c``: work arrays; the products are plain loops, not BLAS)."""
     n = u.size
     for j in range(n):
         h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
@@ -101,69 +72,126 @@ def advance_into(a, u_new, u, v, acc, v_out, acc_out):
         v_out[i] = v[i] + a[6] * acc[i] + a[7] * acc_out[i]
 
 
-@njit(cache=True)
-def _gesv(A_f, x, ipiv):
-    # the arrays belong to the caller, so they stay alive across the foreign call
-    n = x.size
-    return _xgesv(_KIND_D, n, 1, A_f.ctypes, n, ipiv.ctypes, x.ctypes, n)
-
-
-@njit(cache=True)
-def lu_solve(A, b):
-    """``np.linalg.solve(A, b)`` for a square ``A`` and a vector ``b``, with the same LAPACK call
-    and the same errors (:class:`numpy.linalg.LinAlgError` for inf/nan or a singular matrix)."""
-    n = b.size
-    A_f = np.empty((n, n))   # A in column-major order
-    x = np.empty(n)
-    finite = True
+# Small dense kernels for the time-varying loops.  Their systems are a few tens of unknowns, where
+# a BLAS or LAPACK call costs more in its own overhead than in arithmetic: plain loops, inlined
+# into the loop that calls them, on work arrays allocated once per run.
+@njit(cache=True, inline="always")
+def matmul_into(A, B, out):
+    """``out = A @ B`` for 2-D arrays (plain loops)."""
+    n, m = A.shape
+    p = B.shape[1]
     for i in range(n):
-        x[i] = b[i]
-        finite &= np.isfinite(b[i])
+        for j in range(p):
+            out[i, j] = 0.0
+        for l in range(m):
+            x = A[i, l]
+            for j in range(p):
+                out[i, j] += x * B[l, j]
+
+
+@njit(cache=True, inline="always")
+def plus_product_into(base, A, B, out):
+    """``out = base + A @ B`` for 2-D arrays (plain loops)."""
+    n, m = A.shape
+    p = B.shape[1]
+    for i in range(n):
+        for j in range(p):
+            out[i, j] = base[i, j]
+        for l in range(m):
+            x = A[i, l]
+            for j in range(p):
+                out[i, j] += x * B[l, j]
+
+
+@njit(cache=True, inline="always")
+def matvec_into(A, x, out):
+    """``out = A @ x`` for a 2-D ``A`` and a vector ``x`` (plain loops)."""
+    n, m = A.shape
+    for i in range(n):
+        s = 0.0
+        for j in range(m):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def lu_solve_into(A, B):
+    """Solve ``A X = B`` (``B``: n x p) by Gaussian elimination with partial pivoting (LAPACK's
+    dgetf2 method): ``A`` is overwritten by its factors and ``B`` by ``X``.  A non-finite entry
+    gives a non-finite ``X`` (the solvers check their histories); an exactly singular ``A``
+    raises LinAlgError."""
+    n, p = B.shape
+    for j in range(n):
+        piv = j
+        big = abs(A[j, j])
+        for i in range(j + 1, n):
+            if abs(A[i, j]) > big:
+                big = abs(A[i, j])
+                piv = i
+        if big == 0.0:
+            raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+        if piv != j:
+            for c in range(n):
+                A[j, c], A[piv, c] = A[piv, c], A[j, c]
+            for c in range(p):
+                B[j, c], B[piv, c] = B[piv, c], B[j, c]
+        inv = 1.0 / A[j, j]
+        for i in range(j + 1, n):
+            f = A[i, j] * inv
+            if f != 0.0:
+                for c in range(j + 1, n):
+                    A[i, c] -= f * A[j, c]
+                for c in range(p):
+                    B[i, c] -= f * B[j, c]
+    for i in range(n - 1, -1, -1):
+        for c in range(p):
+            s = B[i, c]
+            for l in range(i + 1, n):
+                s -= A[i, l] * B[l, c]
+            B[i, c] = s / A[i, i]
+
+
+@njit(cache=True)
+def varying_work(n):
+    """Work arrays of :func:`varying_row_into` for a system of ``n`` unknowns."""
+    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty((n, 1))
+
+
+@njit(cache=True, inline="always")
+def varying_row_into(a, M, C, K, F, U, V, A, k, work):
+    """Row ``k`` of the histories ``U, V, A`` of ``M u'' + C u' + K u = F`` with the matrices and
+    load at ``t_k``: at ``k = 0`` the initial acceleration (``U[0]``, ``V[0]`` given), else the
+    Newmark step from row ``k - 1`` (``K_eff`` changes every step, so it is factorised every step).
+    ``work``: the arrays of :func:`varying_work`; nothing is allocated."""
+    Keff, h, c, x = work
+    n = F.size
+    if k == 0:
+        for i in range(n):
+            s = F[i]
+            for j in range(n):
+                s -= C[i, j] * V[0, j] + K[i, j] * U[0, j]
+            x[i, 0] = s
+            for j in range(n):
+                Keff[i, j] = M[i, j]
+        lu_solve_into(Keff, x)
+        for i in range(n):
+            A[0, i] = x[i, 0]
+        return
+    # rows indexed in place, not as row views: a view costs reference counting at every step
+    for j in range(n):
+        h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
+        c[j] = a[1] * U[k - 1, j] + a[4] * V[k - 1, j] + a[5] * A[k - 1, j]
+    for i in range(n):
+        s = F[i]
         for j in range(n):
-            A_f[j, i] = A[i, j]
-            finite &= np.isfinite(A[i, j])
-    if not finite:
-        raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
-    if n == 0:
-        return x
-    ipiv = np.empty(n, dtype=F_INT_nptype)
-    info = _gesv(A_f, x, ipiv)
-    if info > 0:
-        raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
-    if info < 0:
-        raise ValueError("dgesv: illegal argument")
-    return x
-
-
-@njit(cache=True)
-def initial_acceleration(M, C, K, F, u, v):
-    """Acceleration from the equations of motion, ``M acc = F - C v - K u``."""
-    Cv = np.empty(F.size)
-    Ku = np.empty(F.size)
-    np.dot(C, v, Cv)
-    np.dot(K, u, Ku)
-    b = np.empty(F.size)
-    for i in range(F.size):
-        b[i] = F[i] - Cv[i] - Ku[i]
-    return lu_solve(M, b)
-
-
-@njit(cache=True)
-def step_varying(a, M, C, K, F, u, v, acc):
-    """One Newmark step of ``M u'' + C u' + K u = F`` with the matrices and load at t + dt
-    (they change every step, so ``K_eff`` is factorised every step).
-
-    Returns ``u_new, v_new, acc_new`` at t + dt from ``u, v, acc`` at t.
-    """
-    Keff = effective_matrix(a, M, C, K)
-    rhs = effective_rhs(a, M, C, u, v, acc)
-    for i in range(rhs.size):
-        rhs[i] += F[i]
-    u_new = lu_solve(Keff, rhs)
-    v_new = np.empty(u.size)
-    acc_new = np.empty(u.size)
-    advance_into(a, u_new, u, v, acc, v_new, acc_new)
-    return u_new, v_new, acc_new
+            s += M[i, j] * h[j] + C[i, j] * c[j]
+            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
+        x[i, 0] = s
+    lu_solve_into(Keff, x)
+    for i in range(n):
+        U[k, i] = x[i, 0]
+        A[k, i] = a[0] * (U[k, i] - U[k - 1, i]) - a[2] * V[k - 1, i] - a[3] * A[k - 1, i]
+        V[k, i] = V[k - 1, i] + a[6] * A[k - 1, i] + a[7] * A[k, i]
 
 
 @njit(cache=True)
@@ -185,36 +213,19 @@ def start_histories(n_t, u0, v0, acc0):
 def _linear_loop(a, M, C, Kinv, F, u0, v0, acc0):
     n_t, n = F.shape
     U, V, A = start_histories(n_t, u0, v0, acc0)
+    h, c, rhs = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n_t - 1):
-        rhs = effective_rhs(a, M, C, U[k], V[k], A[k])
+        effective_rhs_into(a, M, C, U[k], V[k], A[k], h, c, rhs)
         for i in range(n):
             rhs[i] += F[k + 1, i]
-        np.dot(Kinv, rhs, U[k + 1])
+        matvec_into(Kinv, rhs, U[k + 1])
         advance_into(a, U[k + 1], U[k], V[k], A[k], V[k + 1], A[k + 1])
     return U, V, A
 
 
-@njit(cache=True, inline="always")   # inlined into the solvers' time loops
-def varying_row(a, M, C, K, F, U, V, A, k):
-    """Row ``k`` of the histories ``U, V, A`` of ``M u'' + C u' + K u = F`` with the matrices and
-    load at ``t_k``: at ``k = 0`` the initial acceleration (``U[0]``, ``V[0]`` given), else the
-    Newmark step from row ``k - 1``."""
-    if k == 0:
-        acc0 = initial_acceleration(M, C, K, F, U[0], V[0])
-        for i in range(acc0.size):
-            A[0, i] = acc0[i]
-    else:
-        u_new, v_new, acc_new = step_varying(a, M, C, K, F, U[k - 1], V[k - 1], A[k - 1])
-        for i in range(u_new.size):
-            U[k, i] = u_new[i]
-            V[k, i] = v_new[i]
-            A[k, i] = acc_new[i]
-
-
-# the compiled functions each entry point runs (inlined helpers are compiled into them), for the
-# solvers' KERNELS
-STEP_KERNELS = (initial_acceleration, step_varying, effective_matrix, effective_rhs, lu_solve, _gesv)
-LINEAR_KERNELS = (effective_matrix, _linear_loop, effective_rhs, start_histories)
+# the compiled functions the linear entry point runs (inlined helpers are compiled into them), for
+# the solvers' KERNELS
+LINEAR_KERNELS = (effective_matrix, _linear_loop, start_histories)
 
 
 def integrate_linear(M: np.ndarray, C: np.ndarray, K: np.ndarray, F: np.ndarray, u0: np.ndarray,

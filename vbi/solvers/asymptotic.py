@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows, wheel_kinematics
-from ..newmark import STEP_KERNELS, integrate_linear, varying_row
+from ..newmark import integrate_linear, matmul_into, matvec_into, plus_product_into, varying_row_into, varying_work
 from ..validate import ConfigError, Node
 from . import Histories, moving_load, rigid_only
 from .moving_load import driven_vehicle
@@ -42,14 +42,14 @@ ORDERS = (0, 1, 2)
 
 
 @njit(cache=True, inline="always")
-def _plus_wheel_mass(base, c, W, Mww, R, X, E, out):
-    """``out = base + c W Mww R^T`` (``X``, ``E``: work arrays): the moving wheel masses' share of
+def _plus_wheel_mass(base, c, W, Mww, R, X, out):
+    """``out = base + c W Mww R^T`` (``X``: a work array): the moving wheel masses' share of
     the operator, with ``R`` the rows ``W``, ``W'`` or ``W''``."""
-    np.dot(Mww, R.T, X)
-    np.dot(W, X, E)
-    for i in range(out.shape[0]):
-        for j in range(out.shape[1]):
-            out[i, j] = base[i, j] + c * E[i, j]
+    matmul_into(Mww, R.T, X)
+    for i in range(X.shape[0]):
+        for j in range(X.shape[1]):
+            X[i, j] *= c
+    plus_product_into(base, W, X, out)
 
 
 @njit(cache=True)
@@ -67,23 +67,24 @@ def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, Fw):
     W1 = np.empty((n_q, n_w))
     W2 = np.empty((n_q, n_w))
     X = np.empty((n_w, n_q))
-    E = np.empty((n_q, n_q))
     M = np.empty((n_q, n_q))
     C = np.empty((n_q, n_q))
     K = np.empty((n_q, n_q))
     F = np.empty(n_q)
+    work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        _plus_wheel_mass(Mb, 1.0, W, Mww, W, X, E, M)
-        _plus_wheel_mass(Cb, 2 * v, W, Mww, W1, X, E, C)
-        _plus_wheel_mass(Kb, vv, W, Mww, W2, X, E, K)
-        np.dot(W, Fw[k], F)
-        varying_row(a, M, C, K, F, Q, Qd, Qdd, k)
+        _plus_wheel_mass(Mb, 1.0, W, Mww, W, X, M)
+        _plus_wheel_mass(Cb, 2 * v, W, Mww, W1, X, C)
+        _plus_wheel_mass(Kb, vv, W, Mww, W2, X, K)
+        matvec_into(W, Fw[k], F)
+        varying_row_into(a, M, C, K, F, Q, Qd, Qdd, k, work)
     return Q, Qd, Qdd
 
 
-KERNELS = tuple(dict.fromkeys((_loop, fill_rows, wheel_kinematics) + STEP_KERNELS + moving_load.KERNELS))
+KERNELS = tuple(dict.fromkeys((_loop, fill_rows, wheel_kinematics, varying_work)
+                              + moving_load.KERNELS))
 
 
 def options(node: Node) -> dict:

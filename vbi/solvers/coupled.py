@@ -44,13 +44,16 @@ from numba import njit
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
 from ..newmark import (
-    STEP_KERNELS,
     advance_into,
     effective_matrix,
-    effective_rhs,
-    lu_solve,
+    effective_rhs_into,
+    lu_solve_into,
+    matmul_into,
+    matvec_into,
+    plus_product_into,
     start_histories,
-    varying_row,
+    varying_row_into,
+    varying_work,
 )
 from . import Histories, check_converged, contact_tolerance
 
@@ -62,15 +65,6 @@ def _put(D, X):
     for i in range(m):
         for j in range(n):
             D[i, j] = X[i, j]
-
-
-@njit(cache=True)
-def _add(D, c, X):
-    """``D += c X`` for a block view ``D`` of a coupled matrix."""
-    m, n = X.shape
-    for i in range(m):
-        for j in range(n):
-            D[i, j] += c * X[i, j]
 
 
 @njit(cache=True)
@@ -96,7 +90,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     W = np.empty((n_q, n_w))
     W1 = np.empty((n_q, n_w))
     W2 = np.empty((n_q, n_w))
-    WT, W1T, W2T = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
+    WT = np.empty((n_w, n_q))
     r0, r1, r2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     M = np.empty((n, n))
     C = np.empty((n, n))
@@ -108,11 +102,9 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     _put(M[:n_u, :n_u], Muu)   # the upper-vehicle blocks are constant
     _put(C[:n_u, :n_u], Cuu)
     _put(K[:n_u, :n_u], Kuu)
-    # products formed by BLAS and summed in the order of the module docstring's expressions
-    P = np.empty((n_u, n_q))
-    S = np.empty((n_q, n_u))
-    X = np.empty((n_w, n_q))
-    R = np.empty((n_q, n_q))
+    A1, A2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
+    P1, P2, P3 = np.empty((n_u, n_q)), np.empty((n_u, n_q)), np.empty((n_u, n_q))
+    X1, X2, X3 = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
     e1, e2, e3 = np.empty(n_u), np.empty(n_u), np.empty(n_u)
     g1, g2, g3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     h = np.empty(n_q)
@@ -120,92 +112,73 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     ud = np.empty(n_v)
     l1, l2, l3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    work = varying_work(n)
     for k in range(n_t):
         v = vs[k]
         vv = v * v
         acc = acs[k]
         fill_rows(B, elem[k], N[k], W, W1, W2)
+        # the wheel kinematics' rows: u_w' has v W'^T q, u_w'' has (v^2 W''^T + a W'^T) q
         for j in range(n_q):
             for m in range(n_w):
                 WT[m, j] = W[j, m]
-                W1T[m, j] = W1[j, m]
-                W2T[m, j] = W2[j, m]
+                A1[m, j] = v * W1[j, m]
+                A2[m, j] = vv * W2[j, m] + acc * W1[j, m]
         for m in range(n_w):
             r0[m] = r[k, m, 0]
             r1[m] = r[k, m, 1]
             r2[m] = r[k, m, 2]
-        # upper rows, bridge columns
-        np.dot(Muw, WT, P)
-        _put(Mur, P)
-        np.dot(Cuw, WT, P)
-        _put(Cur, P)
-        np.dot(Muw, W1T, P)
-        _add(Cur, 2 * v, P)
-        np.dot(Kuw, WT, P)
-        _put(Kur, P)
-        np.dot(Cuw, W1T, P)
-        _add(Kur, v, P)
-        np.dot(Muw, W2T, P)
-        _add(Kur, vv, P)
-        if acc != 0.0:           # the a W'^T q term of the wheel acceleration (a branch: see wheel_state)
-            np.dot(Muw, W1T, P)
-            _add(Kur, acc, P)
-        # bridge rows, upper columns
-        np.dot(W, Mwu, S)
-        _put(Mll, S)
-        np.dot(W, Cwu, S)
-        _put(Cll, S)
-        np.dot(W, Kwu, S)
-        _put(Kll, S)
-        # bridge rows, bridge columns
-        _put(Mlr, Mb)
-        np.dot(Mww, WT, X)
-        np.dot(W, X, R)
-        _add(Mlr, 1.0, R)
-        _put(Clr, Cb)
-        np.dot(Cww, WT, X)
-        np.dot(W, X, R)
-        _add(Clr, 1.0, R)
-        np.dot(Mww, W1T, X)
-        np.dot(W, X, R)
-        _add(Clr, 2 * v, R)
-        _put(Klr, Kb)
-        np.dot(Kww, WT, X)
-        np.dot(W, X, R)
-        _add(Klr, 1.0, R)
-        np.dot(Cww, W1T, X)
-        np.dot(W, X, R)
-        _add(Klr, v, R)
-        np.dot(Mww, W2T, X)
-        np.dot(W, X, R)
-        _add(Klr, vv, R)
-        if acc != 0.0:
-            np.dot(Mww, W1T, X)
-            np.dot(W, X, R)
-            _add(Klr, acc, R)
-        # load
-        np.dot(Muw, r2, e1)
-        np.dot(Cuw, r1, e2)
-        np.dot(Kuw, r0, e3)
+        # upper rows, bridge columns: M = Muw W^T, C = Cuw W^T + 2 Muw A1, K = Kuw W^T + Cuw A1 + Muw A2
+        matmul_into(Muw, WT, Mur)
+        matmul_into(Cuw, WT, P1)
+        matmul_into(Muw, A1, P2)
         for i in range(n_u):
-            F[i] = fv[i] - vv * e1[i] - v * e2[i] - e3[i]
-        if acc != 0.0:
-            np.dot(Muw, r1, e1)
-            for i in range(n_u):
-                F[i] -= acc * e1[i]
-        np.dot(Mww, r2, g1)
-        np.dot(Cww, r1, g2)
-        np.dot(Kww, r0, g3)
+            for j in range(n_q):
+                Cur[i, j] = P1[i, j] + 2 * P2[i, j]
+        matmul_into(Kuw, WT, P1)
+        matmul_into(Cuw, A1, P2)
+        matmul_into(Muw, A2, P3)
+        for i in range(n_u):
+            for j in range(n_q):
+                Kur[i, j] = P1[i, j] + P2[i, j] + P3[i, j]
+        # bridge rows, upper columns
+        matmul_into(W, Mwu, Mll)
+        matmul_into(W, Cwu, Cll)
+        matmul_into(W, Kwu, Kll)
+        # bridge rows, bridge columns: the bridge's own plus W times the wheel rows' terms
+        matmul_into(Mww, WT, X1)
+        matmul_into(Cww, WT, X2)
+        matmul_into(Mww, A1, X3)
         for m in range(n_w):
-            g1[m] = fv[n_u + m] - vv * g1[m] - v * g2[m] - g3[m]
-        if acc != 0.0:
-            np.dot(Mww, r1, g2)
-            for m in range(n_w):
-                g1[m] -= acc * g2[m]
-        np.dot(W, g1, h)
+            for j in range(n_q):
+                X2[m, j] += 2 * X3[m, j]
+        plus_product_into(Mb, W, X1, Mlr)
+        plus_product_into(Cb, W, X2, Clr)
+        matmul_into(Kww, WT, X1)
+        matmul_into(Cww, A1, X2)
+        matmul_into(Mww, A2, X3)
+        for m in range(n_w):
+            for j in range(n_q):
+                X1[m, j] += X2[m, j] + X3[m, j]
+        plus_product_into(Kb, W, X1, Klr)
+        # load: f - Mx (v^2 r'' + a r') - v Cx r' - Kx r for the upper (x = u) and wheel (x = w) rows
+        for m in range(n_w):
+            g1[m] = vv * r2[m] + acc * r1[m]
+            g2[m] = v * r1[m]
+        matvec_into(Muw, g1, e1)
+        matvec_into(Cuw, g2, e2)
+        matvec_into(Kuw, r0, e3)
+        for i in range(n_u):
+            F[i] = fv[i] - e1[i] - e2[i] - e3[i]
+        matvec_into(Mww, g1, l1)
+        matvec_into(Cww, g2, l2)
+        matvec_into(Kww, r0, l3)
+        for m in range(n_w):
+            g3[m] = fv[n_u + m] - l1[m] - l2[m] - l3[m]
+        matvec_into(W, g3, h)
         for i in range(n_q):
             F[n_u + i] = h[i]
-        varying_row(a, M, C, K, F, Z, Zd, Zdd, k)
+        varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
         # the wheels follow the bridge and the profile; their equations give the contact force
         for j in range(n_q):
             q[j] = Z[k, n_u + j]
@@ -220,9 +193,9 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
             U[k, n_u + m] = uw[m]
             Udd[k, n_u + m] = aw[m]
             ud[n_u + m] = vw[m]
-        np.dot(Mw, Udd[k], l1)
-        np.dot(Cw, ud, l2)
-        np.dot(Kw, U[k], l3)
+        matvec_into(Mw, Udd[k], l1)
+        matvec_into(Cw, ud, l2)
+        matvec_into(Kw, U[k], l3)
         for m in range(n_w):
             LAM[k, m] = fv[n_u + m] - (l1[m] + l2[m] + l3[m])
     return Z, Zdd, U, Udd, LAM
@@ -256,11 +229,14 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
     A = np.empty((n_w, n_w))
     Ad = np.empty((n_w, n_w))
     d0, dd0, fc = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    hv, cv, Pv = np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    hb, cb, Pb = np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    dz = np.empty((n, 1))
     fail = -1
     for k in range(n_t - 1):
         v = vs[k + 1]
-        Pv = effective_rhs(a, Mv, Cv, Z[k, :n_v], Zd[k, :n_v], Zdd[k, :n_v])
-        Pb = effective_rhs(a, Mb, Cb, Z[k, n_v:], Zd[k, n_v:], Zdd[k, n_v:])
+        effective_rhs_into(a, Mv, Cv, Z[k, :n_v], Zd[k, :n_v], Zdd[k, :n_v], hv, cv, Pv)
+        effective_rhs_into(a, Mb, Cb, Z[k, n_v:], Zd[k, n_v:], Zdd[k, n_v:], hb, cb, Pb)
         for i in range(n_v):
             P[i] = Pv[i] + fv[i]
         for i in range(n_q):
@@ -306,10 +282,10 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
                 converged = True
                 break
             for i in range(n):
-                R[i] = -R[i]
-            dz = lu_solve(J, R)
+                dz[i, 0] = -R[i]
+            lu_solve_into(J, dz)
             for i in range(n):
-                z[i] += dz[i]
+                z[i] += dz[i, 0]
         if not converged:
             # the semi-smooth Newton iteration can cycle between two contact states of a wheel
             # (a damper closing the contact makes the force jump): solve the step instead for
@@ -360,8 +336,8 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = (_loop, _loop_spring, _put, _add, fill_rows, wheel_state, start_histories, interface_forces,
-           effective_matrix) + STEP_KERNELS
+KERNELS = (_loop, _loop_spring, _put, fill_rows, wheel_state, start_histories, interface_forces, effective_matrix,
+           varying_work)
 
 
 def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import STEP_KERNELS, varying_row
+from ..newmark import lu_solve_into, matmul_into, matvec_into, plus_product_into, varying_row_into, varying_work
 from ..validate import ConfigError
 from . import Histories, moving_load, rigid_only
 from .moving_load import driven_vehicle
@@ -44,71 +44,69 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
     Dw = np.empty((n_w, n_w))
     MbinvC = np.empty((n_q, n_q))
     MbinvK = np.empty((n_q, n_q))
-    np.dot(Mwwinv, Cww, Dw)
-    np.dot(Mbinv, Cb, MbinvC)
-    np.dot(Mbinv, Kb, MbinvK)
-    # products formed by BLAS and summed in the order of the module docstring's expressions
-    WT = np.empty((n_w, n_q))
+    matmul_into(Mwwinv, Cww, Dw)
+    matmul_into(Mbinv, Cb, MbinvC)
+    matmul_into(Mbinv, Kb, MbinvK)
+    WT, W1T, W2T = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
     X1, X2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
     G = np.empty((n_w, n_w))
+    Ga = np.empty((n_w, n_w))
     WGa = np.empty((n_q, n_w))
-    E1, E2, E3 = np.empty((n_q, n_q)), np.empty((n_q, n_q)), np.empty((n_q, n_q))
     C = np.empty((n_q, n_q))
     K = np.empty((n_q, n_q))
-    Fs, f1, f3, f4, F = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
-    f2, g1, g2, rk2 = np.empty(n_w), np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    Fs, f1, f3, F = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    f2, g1, g2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
         for j in range(n_q):
             for m in range(n_w):
                 WT[m, j] = W[j, m]
+                W1T[m, j] = W1[j, m]
+                W2T[m, j] = W2[j, m]
         # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1
-        np.dot(WT, Mbinv, X1)
-        np.dot(X1, W, G)
+        matmul_into(WT, Mbinv, X1)
+        matmul_into(X1, W, G)
         for m in range(n_w):
             for l in range(n_w):
                 G[m, l] = Mwwinv[m, l] + G[m, l]
-        np.dot(W, np.linalg.inv(G), WGa)
-        # C = Cb + C_E
-        np.dot(Dw, WT, X1)
-        np.dot(WGa, X1, E1)
-        np.dot(WGa, W1.T, E2)
-        np.dot(WT, MbinvC, X2)
-        np.dot(WGa, X2, E3)
-        for i in range(n_q):
-            for j in range(n_q):
-                C[i, j] = Cb[i, j] + (E1[i, j] + 2 * v * E2[i, j] - E3[i, j])
-        # K = Kb + K_E
-        np.dot(Dw, W1.T, X1)
-        np.dot(WGa, X1, E1)
-        np.dot(WGa, W2.T, E2)
-        np.dot(WT, MbinvK, X2)
-        np.dot(WGa, X2, E3)
-        for i in range(n_q):
-            for j in range(n_q):
-                K[i, j] = Kb[i, j] + (v * E1[i, j] + vv * E2[i, j] - E3[i, j])
-        # F = W P + F_E
-        np.dot(W, P, Fs)
-        np.dot(Mbinv, Fs, f1)
-        np.dot(WT, f1, f2)
-        np.dot(WGa, f2, f3)
+                Ga[m, l] = 1.0 if m == l else 0.0
+        lu_solve_into(G, Ga)
+        matmul_into(W, Ga, WGa)
+        # C = Cb + W Ga (Mww^-1 Cww W^T + 2 v W'^T - W^T Mb^-1 Cb)
+        matmul_into(Dw, WT, X1)
+        matmul_into(WT, MbinvC, X2)
         for m in range(n_w):
-            f2[m] = r[k, m, 1]
-            rk2[m] = r[k, m, 2]
-        np.dot(Dw, f2, g1)
+            for j in range(n_q):
+                X1[m, j] += 2 * v * W1T[m, j] - X2[m, j]
+        plus_product_into(Cb, WGa, X1, C)
+        # K = Kb + W Ga (v Mww^-1 Cww W'^T + v^2 W''^T - W^T Mb^-1 Kb)
+        matmul_into(Dw, W1T, X1)
+        matmul_into(WT, MbinvK, X2)
         for m in range(n_w):
-            g2[m] = v * g1[m] + vv * rk2[m]
-        np.dot(WGa, g2, f4)
+            for j in range(n_q):
+                X1[m, j] = v * X1[m, j] + vv * W2T[m, j] - X2[m, j]
+        plus_product_into(Kb, WGa, X1, K)
+        # F = W P - W Ga (W^T Mb^-1 W P + v Mww^-1 Cww r' + v^2 r'')
+        matvec_into(W, P, Fs)
+        matvec_into(Mbinv, Fs, f1)
+        matvec_into(WT, f1, f2)
+        for m in range(n_w):
+            g1[m] = r[k, m, 1]
+        matvec_into(Dw, g1, g2)
+        for m in range(n_w):
+            f2[m] += v * g2[m] + vv * r[k, m, 2]
+        matvec_into(WGa, f2, f3)
         for i in range(n_q):
-            F[i] = Fs[i] - f3[i] - f4[i]
-        varying_row(a, Mb, C, K, F, Q, Qd, Qdd, k)
+            F[i] = Fs[i] - f3[i]
+        varying_row_into(a, Mb, C, K, F, Q, Qd, Qdd, k, work)
     return Q, Qd, Qdd
 
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = tuple(dict.fromkeys((_loop, fill_rows) + STEP_KERNELS + moving_load.KERNELS))
+KERNELS = tuple(dict.fromkeys((_loop, fill_rows, varying_work) + moving_load.KERNELS))
 
 
 def solve(system) -> Histories:

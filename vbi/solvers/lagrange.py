@@ -38,20 +38,11 @@ import numpy as np
 from numba import njit
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state
-from ..newmark import advance_into, effective_matrix, effective_rhs_into, start_histories
+from ..newmark import advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
 from . import Histories, check_converged, contact_tolerance
 
 
 # the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
-@njit(cache=True, inline="always")
-def _matvec(A, x, out):
-    for i in range(A.shape[0]):
-        s = 0.0
-        for j in range(A.shape[1]):
-            s += A[i, j] * x[j]
-        out[i] = s
-
-
 @njit(cache=True, inline="always")
 def _cholesky_solve(A, b, x):
     """Solve the small SPD interface system in place (A is overwritten by its factor)."""
@@ -127,9 +118,9 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
         for i in range(n_v):
             Fv[i] += fv[i]
-        _matvec(Kvinv, Fv, uvt)
+        matvec_into(Kvinv, Fv, uvt)
         effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
-        _matvec(Kbinv, Fb, qt)
+        matvec_into(Kbinv, Fb, qt)
         fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
         for i in range(n_q):
             for m in range(n_w):
@@ -199,7 +190,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
         for i in range(n_v):
             Fv[i] += fv[i]
-        _matvec(Kvinv, Fv, uvt)
+        matvec_into(Kvinv, Fv, uvt)
         fill_spring_rows(B, elem, N, k + 1, W, W1)
         if diag:
             # modal bridge: mass, damping and effective matrices are diagonal, O(n_q) per wheel
@@ -211,7 +202,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
                     Y[i, m] = Kbinv[i, i] * W[i, m]
         else:
             effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
-            _matvec(Kbinv, Fb, qt)
+            matvec_into(Kbinv, Fb, qt)
             for i in range(n_q):
                 for m in range(n_w):
                     s = 0.0
