@@ -77,7 +77,8 @@ def advance_into(a, u_new, u, v, acc, v_out, acc_out):
 # into the loop that calls them, on work arrays allocated once per run.
 @njit(cache=True, inline="always")
 def matmul_into(A, B, out):
-    """``out = A @ B`` for 2-D arrays (plain loops)."""
+    """``out = A @ B`` for 2-D arrays (plain loops; zeros of ``A`` are skipped: a train's vehicle
+    blocks are block-diagonal, and the rows of wheels off the bridge are zero)."""
     n, m = A.shape
     p = B.shape[1]
     for i in range(n):
@@ -85,13 +86,14 @@ def matmul_into(A, B, out):
             out[i, j] = 0.0
         for l in range(m):
             x = A[i, l]
-            for j in range(p):
-                out[i, j] += x * B[l, j]
+            if x != 0.0:
+                for j in range(p):
+                    out[i, j] += x * B[l, j]
 
 
 @njit(cache=True, inline="always")
 def plus_product_into(base, A, B, out):
-    """``out = base + A @ B`` for 2-D arrays (plain loops)."""
+    """``out = base + A @ B`` for 2-D arrays (plain loops, zeros of ``A`` skipped)."""
     n, m = A.shape
     p = B.shape[1]
     for i in range(n):
@@ -99,8 +101,9 @@ def plus_product_into(base, A, B, out):
             out[i, j] = base[i, j]
         for l in range(m):
             x = A[i, l]
-            for j in range(p):
-                out[i, j] += x * B[l, j]
+            if x != 0.0:
+                for j in range(p):
+                    out[i, j] += x * B[l, j]
 
 
 @njit(cache=True, inline="always")
@@ -190,6 +193,14 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
     lu_solve_into(Keff, x)
     for i in range(n):
         U[k, i] = x[i, 0]
+    advance_row(a, U, V, A, k)
+
+
+@njit(cache=True, inline="always")
+def advance_row(a, U, V, A, k):
+    """:func:`advance_into` from row ``k - 1`` to row ``k`` of the histories, ``U[k]`` given (rows
+    indexed in place)."""
+    for i in range(U.shape[1]):
         A[k, i] = a[0] * (U[k, i] - U[k - 1, i]) - a[2] * V[k - 1, i] - a[3] * A[k - 1, i]
         V[k, i] = V[k - 1, i] + a[6] * A[k - 1, i] + a[7] * A[k, i]
 

@@ -16,8 +16,11 @@ With an acceleration ``a`` (a vehicle that speeds up or brakes) ``u_w''`` gains 
 ``a Muw W'^T`` joins the upper rows' K, ``a W Mww W'^T`` the bridge rows', and ``-a Muw r'``,
 ``-a W Mww r'`` the loads; ``v`` and ``a`` are those of each step.
 
-Newmark enforces the equations at t + dt with the matrices at t + dt.  The contact force is
-recovered from the wheel equations; the gap is zero by construction.
+Newmark enforces the equations at t + dt with the matrices at t + dt.  The step's linear system
+is solved exactly by block elimination: the upper-vehicle block ``a0 Muu + a1 Cuu + Kuu`` of the
+effective matrix is constant and inverted once, and each step factorises only the bridge rows'
+Schur complement (n_q unknowns).  The contact force is recovered from the wheel equations; the
+gap is zero by construction.
 
 Contact springs (``vehicle.contact`` = ``hertz`` or ``linear``)
 --------------------------------------------------------------
@@ -45,6 +48,7 @@ from numba import njit
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
 from ..newmark import (
     advance_into,
+    advance_row,
     effective_matrix,
     effective_rhs_into,
     lu_solve_into,
@@ -67,8 +71,64 @@ def _put(D, X):
             D[i, j] = X[i, j]
 
 
+@njit(cache=True, inline="always")
+def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
+    """The Newmark step to row ``k >= 1`` of the coupled histories, as
+    :func:`vbi.newmark.varying_row_into`, with the system solved by block elimination: its
+    upper-vehicle block ``Auu = a0 Muu + a1 Cuu + Kuu`` is constant (``Auu_inv`` its inverse), so
+    only the bridge's Schur complement ``S = Abb - Abu Auu^-1 Aub`` is factorised each step
+    (n_q unknowns, not n_u + n_q)."""
+    Keff, h, c, x = work
+    y, Y, S, sb = blocks
+    n = F.size
+    n_q = n - n_u
+    for j in range(n):
+        h[j] = a[0] * Z[k - 1, j] + a[2] * Zd[k - 1, j] + a[3] * Zdd[k - 1, j]
+        c[j] = a[1] * Z[k - 1, j] + a[4] * Zd[k - 1, j] + a[5] * Zdd[k - 1, j]
+    for i in range(n):
+        t = F[i]
+        for j in range(n):
+            t += M[i, j] * h[j] + C[i, j] * c[j]
+        x[i, 0] = t
+        for j in range(0 if i >= n_u else n_u, n):      # all but the constant block Auu
+            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
+    # Y = Auu^-1 Aub, y = Auu^-1 b_u (a train's Auu^-1 is block-diagonal: its zeros are skipped)
+    for i in range(n_u):
+        for j in range(n_q):
+            Y[i, j] = 0.0
+        t = 0.0
+        for l in range(n_u):
+            g = Auu_inv[i, l]
+            if g != 0.0:
+                for j in range(n_q):
+                    Y[i, j] += g * Keff[l, n_u + j]
+                t += g * x[l, 0]
+        y[i] = t
+    # S = Abb - Abu Y, s = b_b - Abu y
+    for i in range(n_q):
+        for j in range(n_q):
+            S[i, j] = Keff[n_u + i, n_u + j]
+        t = x[n_u + i, 0]
+        for l in range(n_u):
+            g = Keff[n_u + i, l]
+            if g != 0.0:
+                for j in range(n_q):
+                    S[i, j] -= g * Y[l, j]
+                t -= g * y[l]
+        sb[i, 0] = t
+    lu_solve_into(S, sb)
+    for i in range(n_q):
+        Z[k, n_u + i] = sb[i, 0]
+    for i in range(n_u):
+        t = y[i]
+        for j in range(n_q):
+            t -= Y[i, j] * sb[j, 0]
+        Z[k, i] = t
+    advance_row(a, Z, Zd, Zdd, k)
+
+
 @njit(cache=True)
-def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
+def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
@@ -113,6 +173,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     ud = np.empty(n_v)
     l1, l2, l3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     work = varying_work(n)
+    blocks = np.empty(n_u), np.empty((n_u, n_q)), np.empty((n_q, n_q)), np.empty((n_q, 1))
     for k in range(n_t):
         v = vs[k]
         vv = v * v
@@ -178,7 +239,10 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
         matvec_into(W, g3, h)
         for i in range(n_q):
             F[n_u + i] = h[i]
-        varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
+        if k == 0:
+            varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
+        else:
+            _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks)
         # the wheels follow the bridge and the profile; their equations give the contact force
         for j in range(n_q):
             q[j] = Z[k, n_u + j]
@@ -341,7 +405,7 @@ KERNELS = (_loop, _loop_spring, _put, fill_rows, wheel_state, start_histories, i
 
 
 def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:
-    """Contiguous ``(uu, uw, wu, ww, wheel rows)`` partitions of a vehicle matrix (BLAS operands)."""
+    """Contiguous ``(uu, uw, wu, ww, wheel rows)`` partitions of a vehicle matrix."""
     parts = (np.s_[:n_u, :n_u], np.s_[:n_u, n_u:], np.s_[n_u:, :n_u], np.s_[n_u:, n_u:], np.s_[n_u:])
     return tuple(np.ascontiguousarray(A[p], dtype=float) for p in parts)
 
@@ -354,9 +418,11 @@ def solve(system) -> Histories:
     n_u = system.n_up
     z0 = np.concatenate([system.u0[:n_u], np.zeros(br.n_q)])
     zd0 = np.concatenate([system.v0[:n_u], np.zeros(br.n_q)])
-    Z, Zdd, U, Udd, LAM = _loop(system.newmark, system.speeds, system.accelerations, _blocks(veh.M, n_u),
-                                _blocks(veh.C, n_u), _blocks(veh.K, n_u), system.load, int(n_u),
-                                br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
+    a = system.newmark
+    Mv, Cv, Kv = _blocks(veh.M, n_u), _blocks(veh.C, n_u), _blocks(veh.K, n_u)
+    Auu_inv = np.linalg.inv(effective_matrix(a, Mv[0], Cv[0], Kv[0]))    # constant: inverted once
+    Z, Zdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
+                                Auu_inv, br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
     return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
 
