@@ -112,13 +112,15 @@ def check_keys(node: dict, allowed: Iterable[str], prefix: str, what: str = "") 
 def check_number(name: str, val: Any, *, gt: float | None = None, ge: float | None = None,
                  le: float | None = None, lt: float | None = None, integer: bool = False) -> float:
     """Check a numeric value's type and range; raise ConfigError naming ``name`` otherwise."""
-    bounds = ((">", gt), (">=", ge), ("<=", le), ("<", lt))
-    rng = " and ".join(f"{op} {b}" for op, b in bounds if b is not None)
-    ok = isinstance(val, (int, float)) and not isinstance(val, bool) and math.isfinite(val)
-    ok = ok and (not integer or float(val).is_integer())
-    ok = ok and all(b is None or {">": val > b, ">=": val >= b, "<=": val <= b, "<": val < b}[op]
-                    for op, b in bounds) if ok else False
+    # every run checks a few dozen numbers, and a study checks them per sample: the message is
+    # only formatted for a value that fails
+    ok = (isinstance(val, (int, float)) and not isinstance(val, bool) and math.isfinite(val)
+          and (not integer or float(val).is_integer())
+          and (gt is None or val > gt) and (ge is None or val >= ge)
+          and (le is None or val <= le) and (lt is None or val < lt))
     if not ok:
+        bounds = ((">", gt), (">=", ge), ("<=", le), ("<", lt))
+        rng = " and ".join(f"{op} {b}" for op, b in bounds if b is not None)
         kind = "an integer" if integer else "a number"
         raise ConfigError(f"{name} = {val!r}: must be {kind}{' ' + rng if rng else ''}")
     return int(val) if integer else float(val)

@@ -94,7 +94,8 @@ class Vehicle:
 
     @cached_property
     def upper_dofs(self) -> np.ndarray:
-        return np.setdiff1d(np.arange(self.n_dofs), self.contact_dofs)
+        wheels = set(np.asarray(self.contact_dofs).tolist())
+        return np.array([i for i in range(self.n_dofs) if i not in wheels], dtype=np.int64)
 
     @cached_property
     def _static_blocks(self) -> tuple[np.ndarray, ...]:
