@@ -76,14 +76,12 @@ def advance_into(a, u_new, u, v, acc, v_out, acc_out):
 # a BLAS or LAPACK call costs more in its own overhead than in arithmetic: plain loops, inlined
 # into the loop that calls them, on work arrays allocated once per run.
 @njit(cache=True, inline="always")
-def matmul_into(A, B, out):
-    """``out = A @ B`` for 2-D arrays (plain loops; zeros of ``A`` are skipped: a train's vehicle
+def add_product_into(A, B, out):
+    """``out += A @ B`` for 2-D arrays (plain loops; zeros of ``A`` are skipped: a train's vehicle
     blocks are block-diagonal, and the rows of wheels off the bridge are zero)."""
     n, m = A.shape
     p = B.shape[1]
     for i in range(n):
-        for j in range(p):
-            out[i, j] = 0.0
         for l in range(m):
             x = A[i, l]
             if x != 0.0:
@@ -92,18 +90,21 @@ def matmul_into(A, B, out):
 
 
 @njit(cache=True, inline="always")
+def matmul_into(A, B, out):
+    """``out = A @ B`` for 2-D arrays (see :func:`add_product_into`)."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+    add_product_into(A, B, out)
+
+
+@njit(cache=True, inline="always")
 def plus_product_into(base, A, B, out):
-    """``out = base + A @ B`` for 2-D arrays (plain loops, zeros of ``A`` skipped)."""
-    n, m = A.shape
-    p = B.shape[1]
-    for i in range(n):
-        for j in range(p):
+    """``out = base + A @ B`` for 2-D arrays (see :func:`add_product_into`)."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
             out[i, j] = base[i, j]
-        for l in range(m):
-            x = A[i, l]
-            if x != 0.0:
-                for j in range(p):
-                    out[i, j] += x * B[l, j]
+    add_product_into(A, B, out)
 
 
 @njit(cache=True, inline="always")
@@ -180,6 +181,20 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
         for i in range(n):
             A[0, i] = x[i, 0]
         return
+    effective_system_into(a, M, C, K, F, U, V, A, k, 0, h, c, x, Keff)
+    lu_solve_into(Keff, x)
+    for i in range(n):
+        U[k, i] = x[i, 0]
+    advance_row(a, U, V, A, k)
+
+
+@njit(cache=True, inline="always")
+def effective_system_into(a, M, C, K, F, U, V, A, k, skip, h, c, x, Keff):
+    """The Newmark system of the step to row ``k`` of ``M u'' + C u' + K u = F``: the effective
+    load ``F + M h + C c`` (``h``, ``c`` from row ``k - 1``) into ``x`` (n, 1), and
+    ``K_eff = a0 M + a1 C + K`` into ``Keff``, all but its leading ``skip`` x ``skip`` block
+    (a constant block the caller has inverted once)."""
+    n = F.size
     # rows indexed in place, not as row views: a view costs reference counting at every step
     for j in range(n):
         h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
@@ -188,12 +203,9 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
         s = F[i]
         for j in range(n):
             s += M[i, j] * h[j] + C[i, j] * c[j]
-            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
         x[i, 0] = s
-    lu_solve_into(Keff, x)
-    for i in range(n):
-        U[k, i] = x[i, 0]
-    advance_row(a, U, V, A, k)
+        for j in range(0 if i >= skip else skip, n):
+            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
 
 
 @njit(cache=True, inline="always")

@@ -51,6 +51,7 @@ from ..newmark import (
     advance_row,
     effective_matrix,
     effective_rhs_into,
+    effective_system_into,
     lu_solve_into,
     matmul_into,
     matvec_into,
@@ -80,18 +81,8 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
     (n_q unknowns, not n_u + n_q)."""
     Keff, h, c, x = work
     y, Y, S, sb = blocks
-    n = F.size
-    n_q = n - n_u
-    for j in range(n):
-        h[j] = a[0] * Z[k - 1, j] + a[2] * Zd[k - 1, j] + a[3] * Zdd[k - 1, j]
-        c[j] = a[1] * Z[k - 1, j] + a[4] * Zd[k - 1, j] + a[5] * Zdd[k - 1, j]
-    for i in range(n):
-        t = F[i]
-        for j in range(n):
-            t += M[i, j] * h[j] + C[i, j] * c[j]
-        x[i, 0] = t
-        for j in range(0 if i >= n_u else n_u, n):      # all but the constant block Auu
-            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
+    n_q = F.size - n_u
+    effective_system_into(a, M, C, K, F, Z, Zd, Zdd, k, n_u, h, c, x, Keff)   # all but Auu
     # Y = Auu^-1 Aub, y = Auu^-1 b_u (a train's Auu^-1 is block-diagonal: its zeros are skipped)
     for i in range(n_u):
         for j in range(n_q):
