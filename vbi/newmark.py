@@ -185,7 +185,7 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
     lu_solve_into(Keff, x)
     for i in range(n):
         U[k, i] = x[i, 0]
-    advance_row(a, U, V, A, k)
+    advance_into(a, U[k], U[k - 1], V[k - 1], A[k - 1], V[k], A[k])
 
 
 @njit(cache=True, inline="always")
@@ -195,7 +195,6 @@ def effective_system_into(a, M, C, K, F, U, V, A, k, skip, h, c, x, Keff):
     ``K_eff = a0 M + a1 C + K`` into ``Keff``, all but its leading ``skip`` x ``skip`` block
     (a constant block the caller has inverted once)."""
     n = F.size
-    # rows indexed in place, not as row views: a view costs reference counting at every step
     for j in range(n):
         h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
         c[j] = a[1] * U[k - 1, j] + a[4] * V[k - 1, j] + a[5] * A[k - 1, j]
@@ -206,15 +205,6 @@ def effective_system_into(a, M, C, K, F, U, V, A, k, skip, h, c, x, Keff):
         x[i, 0] = s
         for j in range(0 if i >= skip else skip, n):
             Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
-
-
-@njit(cache=True, inline="always")
-def advance_row(a, U, V, A, k):
-    """:func:`advance_into` from row ``k - 1`` to row ``k`` of the histories, ``U[k]`` given (rows
-    indexed in place)."""
-    for i in range(U.shape[1]):
-        A[k, i] = a[0] * (U[k, i] - U[k - 1, i]) - a[2] * V[k - 1, i] - a[3] * A[k - 1, i]
-        V[k, i] = V[k - 1, i] + a[6] * A[k - 1, i] + a[7] * A[k, i]
 
 
 @njit(cache=True)

@@ -32,7 +32,15 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows, wheel_kinematics
-from ..newmark import integrate_linear, matmul_into, matvec_into, plus_product_into, varying_row_into, varying_work
+from ..newmark import (
+    integrate_linear,
+    matmul_into,
+    matvec_into,
+    plus_product_into,
+    start_histories,
+    varying_row_into,
+    varying_work,
+)
 from ..validate import ConfigError, Node
 from . import Histories, moving_load, rigid_only
 from .moving_load import driven_vehicle
@@ -53,16 +61,11 @@ def _plus_wheel_mass(base, c, W, Mww, R, X, out):
 
 
 @njit(cache=True)
-def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, Fw):
+def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, q0, Fw):
     """Newmark on ``L0[q] = W Fw`` from rest, ``Fw`` (n_t, n_w) the forces on the wheels."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
-    Q = np.empty((n_t, n_q))
-    Qd = np.empty((n_t, n_q))
-    Qdd = np.empty((n_t, n_q))
-    for i in range(n_q):
-        Q[0, i] = 0.0
-        Qd[0, i] = 0.0
+    Q, Qd, Qdd = start_histories(n_t, q0, q0, q0)    # from rest; row 0's acceleration is solved at k = 0
     W = np.empty((n_q, n_w))
     W1 = np.empty((n_q, n_w))
     W2 = np.empty((n_q, n_w))
@@ -83,7 +86,7 @@ def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, Fw):
     return Q, Qd, Qdd
 
 
-KERNELS = tuple(dict.fromkeys((_loop, fill_rows, wheel_kinematics, varying_work)
+KERNELS = tuple(dict.fromkeys((_loop, fill_rows, wheel_kinematics, start_histories, varying_work)
                               + moving_load.KERNELS))
 
 
@@ -103,7 +106,7 @@ def orders(system, order: int = 2) -> list[tuple[np.ndarray, np.ndarray, np.ndar
     sub = lambda A, i, j: np.ascontiguousarray(A[np.ix_(i, j)])  # noqa: E731
     Mww, Cww, Kww = sub(veh.M, w, w), sub(veh.C, w, w), sub(veh.K, w, w)
     v = float(system.speed)
-    args = (system.newmark, v, br.M, br.C, br.K, Mww, br.B, geo.elem, geo.N)
+    args = (system.newmark, v, br.M, br.C, br.K, Mww, br.B, geo.elem, geo.N, np.zeros(br.n_q))
     kin = lambda z, r: wheel_kinematics(br.B, geo.elem, geo.N, r, system.speeds, system.accelerations, *z)  # noqa: E731
     out = [_loop(*args, system.static_loads[None, :] - v * v * geo.r[:, :, 2] @ Mww.T)]
     if order == 0:

@@ -48,7 +48,6 @@ from numba import njit
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
 from ..newmark import (
     advance_into,
-    advance_row,
     effective_matrix,
     effective_rhs_into,
     effective_system_into,
@@ -115,7 +114,7 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
         for j in range(n_q):
             t -= Y[i, j] * sb[j, 0]
         Z[k, i] = t
-    advance_row(a, Z, Zd, Zdd, k)
+    advance_into(a, Z[k], Z[k - 1], Zd[k - 1], Zdd[k - 1], Zd[k], Zdd[k])
 
 
 @njit(cache=True)

@@ -21,23 +21,25 @@ import numpy as np
 from numba import njit
 
 from ..contact import fill_rows
-from ..newmark import lu_solve_into, matmul_into, matvec_into, plus_product_into, varying_row_into, varying_work
+from ..newmark import (
+    lu_solve_into,
+    matmul_into,
+    matvec_into,
+    plus_product_into,
+    start_histories,
+    varying_row_into,
+    varying_work,
+)
 from ..validate import ConfigError
 from . import Histories, moving_load, rigid_only
 from .moving_load import driven_vehicle
 
 
 @njit(cache=True)
-def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
+def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0):
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
-    # every array is written before it is read: np.empty only (np.zeros would compile on its own)
-    Q = np.empty((n_t, n_q))
-    Qd = np.empty((n_t, n_q))
-    Qdd = np.empty((n_t, n_q))
-    for i in range(n_q):
-        Q[0, i] = 0.0
-        Qd[0, i] = 0.0
+    Q, Qd, Qdd = start_histories(n_t, q0, q0, q0)    # from rest; row 0's acceleration is solved at k = 0
     W = np.empty((n_q, n_w))
     W1 = np.empty((n_q, n_w))
     W2 = np.empty((n_q, n_w))
@@ -106,7 +108,7 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r):
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = tuple(dict.fromkeys((_loop, fill_rows, varying_work) + moving_load.KERNELS))
+KERNELS = tuple(dict.fromkeys((_loop, fill_rows, start_histories, varying_work) + moving_load.KERNELS))
 
 
 def solve(system) -> Histories:
@@ -119,7 +121,7 @@ def solve(system) -> Histories:
                          "(vehicle.wheel_mass > 0)")
     Q, Qd, Qdd = _loop(system.newmark, float(system.speed), br.M, br.C, br.K, np.linalg.inv(br.M),
                        np.linalg.inv(Mww), np.ascontiguousarray(veh.C[np.ix_(w, w)]),
-                       system.static_loads, br.B, geo.elem, geo.N, geo.r)
+                       system.static_loads, br.B, geo.elem, geo.N, geo.r, np.zeros(br.n_q))
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
