@@ -55,7 +55,12 @@ def test_stiff_linear_spring_reproduces_rigid_contact():
     # same time step and bridge modes for both, so that only the contact law differs
     common = [*RAIL, "solver.dt=1e-4", "bridge.modes=20"]
     rigid = vbi.simulate(vbi.compose(common))
-    stiff = vbi.simulate(vbi.compose([*common, "vehicle.contact=linear", "vehicle.contact_stiffness=1e11"]))
+    # 1e10 N/m, about 6x the linearised Hertz stiffness of the wheel.  Stiffer, the wheels bounce off the
+    # deck after the entry for most of the run (1e11: half of it, with omega dt = 0.8) and the
+    # repeated flights make the comparison depend on round-off (it moved by 1e-3 of the peak
+    # with the order of the sums); at 1e10 they stay on the rail but for a few short flights
+    stiff = vbi.simulate(vbi.compose([*common, "vehicle.contact=linear", "vehicle.contact_stiffness=1e10"]))
+    assert float(stiff.contact_loss_share.max()) < 0.1
     for name in ("midspan_displacement", "body_acceleration"):
         err = float(np.abs(stiff[name] - rigid[name]).max() / np.abs(rigid[name]).max())
         assert err < 1e-3, (name, err)                  # within 0.1 % of the peak over the whole run

@@ -49,8 +49,13 @@ _register_schema()
 
 def available_presets() -> dict[str, list[str]]:
     """Preset names per configuration group."""
+    return {g: list(names) for g, names in _preset_names().items()}
+
+
+@lru_cache(maxsize=None)   # the packaged presets do not change while a process runs (as preset())
+def _preset_names() -> dict[str, tuple[str, ...]]:
     root = resources.files(CONF_PACKAGE)
-    return {g: sorted(p.name[:-5] for p in root.joinpath(g).iterdir() if p.name.endswith(".yaml"))
+    return {g: tuple(sorted(p.name[:-5] for p in root.joinpath(g).iterdir() if p.name.endswith(".yaml")))
             for g in PRESET_GROUPS}
 
 

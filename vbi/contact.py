@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .newmark import LOOP_MATH
+
 LAWS = ("rigid", "hertz", "linear")
 DEFAULT_WHEEL_RADIUS = 0.46     # [m]: a 920 mm wheel, usual for passenger rolling stock
 
@@ -123,7 +125,7 @@ def geometry(bridge, profile, travel: np.ndarray, start: np.ndarray) -> ContactG
     return ContactGeometry(x, elem, np.ascontiguousarray(N), np.ascontiguousarray(profile.table(x)))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def fill_rows(B, elem_k, N_k, W, W1, W2):
     """Fill the (n_q, n_w) matrices ``W^b, W^b', W^b''`` for one time step."""
     n_q, n_w = W.shape
@@ -163,7 +165,7 @@ def fill_spring_rows(B, elem, N, k, W, W1):
             W1[j, i] = s1
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, a, u_out, v_out, a_out):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile at
     time step ``k``, written into ``u_out, v_out, a_out`` (n_w,):
@@ -247,7 +249,7 @@ def compression(W, W1, m, uw, pw, q, pq, r, k, a1, v):
     return s0, s1
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def interface_forces(A, Ad, d0, dd0, k, p, c, f, tol):
     """Contact forces of one implicit step: solve, for every wheel m,
 

@@ -12,6 +12,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+# The time loops' floating-point flags: sums may be reassociated and a multiply-add fused, so that
+# the small dot products of every step vectorise (SIMD) instead of adding one term at a time.  It
+# moves results at round-off only (about 1e-12 of the peak over a run) and keeps IEEE inf/NaN
+# semantics, so a run that blows up still ends in the solvers' finiteness check.
+LOOP_MATH = {"reassoc", "contract"}
+
 
 def coefficients(dt: float, beta: float = 0.25, gamma: float = 0.5) -> np.ndarray:
     """Newmark coefficients ``a0 .. a7`` of thesis Eq. (B.6) as an array of 8 floats."""
@@ -222,7 +228,7 @@ def start_histories(n_t, u0, v0, acc0):
     return U, V, A
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _linear_loop(a, M, C, Kinv, F, u0, v0, acc0):
     n_t, n = F.shape
     U, V, A = start_histories(n_t, u0, v0, acc0)

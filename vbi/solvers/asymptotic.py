@@ -33,6 +33,7 @@ from numba import njit
 
 from ..contact import fill_rows, wheel_kinematics
 from ..newmark import (
+    LOOP_MATH,
     integrate_linear,
     matmul_into,
     matvec_into,
@@ -60,7 +61,7 @@ def _plus_wheel_mass(base, c, W, Mww, R, X, out):
     plus_product_into(base, W, X, out)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, q0, Fw):
     """Newmark on ``L0[q] = W Fw`` from rest, ``Fw`` (n_t, n_w) the forces on the wheels."""
     n_t, n_w = elem.shape

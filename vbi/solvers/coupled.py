@@ -47,6 +47,7 @@ from numba import njit
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
 from ..newmark import (
+    LOOP_MATH,
     advance_into,
     effective_matrix,
     effective_rhs_into,
@@ -117,7 +118,7 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
     advance_into(a, Z[k], Z[k - 1], Zd[k - 1], Zdd[k - 1], Zd[k], Zdd[k])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
     """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous."""
     n_t, n_w = elem.shape
@@ -255,7 +256,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
     return Z, Zdd, U, Udd, LAM
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0, zd0, zdd0, f0, kc, pc, cc, tol):
     """The monolithic Newton time loop with contact springs (module docstring); ``K0`` is the
     constant block-diagonal effective matrix of vehicle and bridge, ``K0inv`` its inverse.

@@ -22,6 +22,7 @@ from numba import njit
 
 from ..contact import fill_rows
 from ..newmark import (
+    LOOP_MATH,
     lu_solve_into,
     matmul_into,
     matvec_into,
@@ -35,7 +36,7 @@ from . import Histories, moving_load, rigid_only
 from .moving_load import driven_vehicle
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0):
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]

@@ -20,6 +20,11 @@ trapezoidal rule leaves an undamped (-1)^n parasitic mode in the constrained DOF
 several heavy wheelsets on a fine FE bridge the moving constraints pump it into an instability.
 The projection touches only the wheel DOFs and does not affect the displacement constraint.
 
+A train's cars are coupled only through the bridge (``Av`` is block-diagonal, one block per car):
+the contact forces of a car with no wheel on the bridge solve its own constant block, whose
+inverse is computed once, and the step's Cholesky factorisation covers only the wheels of the
+cars on the bridge.  With a modal bridge the bridge's products are diagonal.
+
 Contact springs (``vehicle.contact`` = ``hertz`` or ``linear``)
 --------------------------------------------------------------
 There is no constraint then: the wheels are free DOFs and the contact spring is an interface
@@ -36,17 +41,18 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state
-from ..newmark import advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
+from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
 from . import Histories, check_converged, contact_tolerance
 
 
 # the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
 @njit(cache=True, inline="always")
-def _cholesky_solve(A, b, x):
-    """Solve the small SPD interface system in place (A is overwritten by its factor)."""
-    n = b.size
+def _cholesky_solve(A, b, x, n):
+    """Solve the SPD system of the leading ``n`` rows in place (A is overwritten by its factor)."""
     for j in range(n):
         d = A[j, j]
         for k in range(j):
@@ -71,7 +77,7 @@ def _cholesky_solve(A, b, x):
 
 
 @njit(cache=True, inline="always")
-def _correct(a, uvt, KvinvS, qt, Y, f, U, Ud, Udd, Q, Qd, Qdd, k):
+def _correct(a, uvt, KvinvS, qt, Y, f, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k):
     """Step ``k -> k + 1`` from the predictions and the contact forces ``f``:
     ``u = u~ - Kv_bar^-1 S f``, ``q = q~ + Kb_bar^-1 W f``, then their velocities and accelerations."""
     u1, q1 = U[k + 1], Q[k + 1]
@@ -83,15 +89,43 @@ def _correct(a, uvt, KvinvS, qt, Y, f, U, Ud, Udd, Q, Qd, Qdd, k):
     advance_into(a, u1, U[k], Ud[k], Udd[k], Ud[k + 1], Udd[k + 1])
     for i in range(qt.size):
         s = qt[i]
-        for m in range(f.size):
-            s += Y[i, m] * f[m]
+        for c in range(n_s):
+            s += Y[i, sel[c]] * f[sel[c]]
         q1[i] = s
     advance_into(a, q1, Q[k], Qd[k], Qdd[k], Qd[k + 1], Qdd[k + 1])
 
 
-@njit(cache=True)
-def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
-          u0, v0, acc0, q0, qdd0, lam0):
+@njit(cache=True, inline="always")
+def _bridge_columns(Kbinv, diag, W, sel, n_s, Y):
+    """The columns ``Y[:, m] = Kb_bar^-1 W[:, m]`` of the wheels ``sel[:n_s]``."""
+    n_q = Y.shape[0]
+    for c in range(n_s):
+        m = sel[c]
+        if diag:
+            for i in range(n_q):
+                Y[i, m] = Kbinv[i, i] * W[i, m]
+        else:
+            for i in range(n_q):
+                s = 0.0
+                for j in range(n_q):
+                    s += Kbinv[i, j] * W[j, m]
+                Y[i, m] = s
+
+
+@njit(cache=True, inline="always")
+def _on_bridge(elem, k, sel):
+    """The wheels on the bridge at step ``k`` into ``sel``; returns how many."""
+    n = 0
+    for m in range(elem.shape[1]):
+        if elem[k, m] >= 0:
+            sel[n] = m
+            n += 1
+    return n
+
+
+@njit(cache=True, fastmath=LOOP_MATH)
+def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
+          elem, N, r, u0, v0, acc0, q0, qdd0, lam0):
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
     n_q = Mb.shape[0]
@@ -113,34 +147,57 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B
     hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
     hb, cb, Fb, qt = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
     uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    sel = np.empty(n_w, np.int64)
+    xs = np.empty(n_w)
+    n_g = groups.size - 1
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
         for i in range(n_v):
             Fv[i] += fv[i]
         matvec_into(Kvinv, Fv, uvt)
-        effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
-        matvec_into(Kbinv, Fb, qt)
+        if diag:
+            for i in range(n_q):
+                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
+                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]))
+        else:
+            effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+            matvec_into(Kbinv, Fb, qt)
         fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
-        for i in range(n_q):
-            for m in range(n_w):
-                s = 0.0
-                for j in range(n_q):
-                    s += Kbinv[i, j] * W[j, m]
-                Y[i, m] = s
-        # interface system for the contact forces
-        for m in range(n_w):
+        # wheel groups with no wheel on the bridge: their contact forces follow from the vehicle alone
+        n_s = 0
+        for g in range(n_g):
+            on = False
+            for m in range(groups[g], groups[g + 1]):
+                if elem[k + 1, m] >= 0:
+                    on = True
+            for m in range(groups[g], groups[g + 1]):
+                if on:
+                    sel[n_s] = m
+                    n_s += 1
+                else:
+                    s = 0.0
+                    for l in range(groups[g], groups[g + 1]):
+                        s += Avinv[m, l] * (uvt[wdofs[l]] - r[k + 1, l, 0])
+                    lam[m] = s
+        _bridge_columns(Kbinv, diag, W, sel, n_s, Y)
+        # interface system for the contact forces of the other groups
+        for c in range(n_s):
+            m = sel[c]
             s = uvt[wdofs[m]] - r[k + 1, m, 0]
             for j in range(n_q):
                 s -= W[j, m] * qt[j]
-            rhs[m] = s
-            for l in range(n_w):
+            rhs[c] = s
+            for d in range(n_s):
+                l = sel[d]
                 s = Av[m, l]
                 for j in range(n_q):
                     s += W[j, m] * Y[j, l]
-                A[m, l] = s
-        _cholesky_solve(A, rhs, lam)
-        _correct(a, uvt, KvinvS, qt, Y, lam, U, Ud, Udd, Q, Qd, Qdd, k)
+                A[c, d] = s
+        _cholesky_solve(A, rhs, xs, n_s)
+        for c in range(n_s):
+            lam[sel[c]] = xs[c]
+        _correct(a, uvt, KvinvS, qt, Y, lam, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k)
         u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
         q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
         # project the wheel velocity and acceleration onto the constraint (module docstring)
@@ -161,7 +218,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B
     return Q, Qdd, U, Udd, LAM, GAP
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
                  u0, v0, acc0, q0, qdd0, f0, kc, pc, cc, tol, diag):
     """The time loop with contact springs (module docstring); returns the histories and the first
@@ -185,6 +242,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
     hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
     hb, cb, Fb, qt, pq = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
     fail = -1
+    on = np.empty(n_w, np.int64)
     for k in range(n_t - 1):
         v = vs[k + 1]
         effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
@@ -193,22 +251,14 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
         matvec_into(Kvinv, Fv, uvt)
         fill_spring_rows(B, elem, N, k + 1, W, W1)
         if diag:
-            # modal bridge: mass, damping and effective matrices are diagonal, O(n_q) per wheel
             for i in range(n_q):
-                Fb[i] = (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
-                         + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]))
-                qt[i] = Kbinv[i, i] * Fb[i]
-                for m in range(n_w):
-                    Y[i, m] = Kbinv[i, i] * W[i, m]
+                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
+                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]))
         else:
             effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
             matvec_into(Kbinv, Fb, qt)
-            for i in range(n_q):
-                for m in range(n_w):
-                    s = 0.0
-                    for j in range(n_q):
-                        s += Kbinv[i, j] * W[j, m]
-                    Y[i, m] = s
+        n_on = _on_bridge(elem, k + 1, on)
+        _bridge_columns(Kbinv, diag, W, on, n_on, Y)
         for i in range(n_q):
             pq[i] = a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]   # q'(t+dt) = a1 q - pq
         for m in range(n_w):
@@ -216,17 +266,23 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
             pv = a[1] * U[k, d] + a[4] * Ud[k, d] + a[5] * Udd[k, d]
             d0[m], dd0[m] = compression(W, W1, m, uvt[d], pv, qt, pq, r, k + 1, a[1], v)
             for l in range(n_w):
+                A[m, l] = Av[m, l]
+                Ad[m, l] = a[1] * Av[m, l]
+            f[m] = LAM[k, m]
+        for c in range(n_on):          # the bridge couples the wheels on it
+            m = on[c]
+            for e in range(n_on):
+                l = on[e]
                 s = 0.0
                 s1 = 0.0
                 for j in range(n_q):
                     s += W[j, m] * Y[j, l]
                     s1 += W1[j, m] * Y[j, l]
-                A[m, l] = Av[m, l] + s
+                A[m, l] += s
                 Ad[m, l] = a[1] * A[m, l] + v * s1
-            f[m] = LAM[k, m]
         if interface_forces(A, Ad, d0, dd0, kc, pc, cc, f, tol) < 0 and fail < 0:
             fail = k + 1
-        _correct(a, uvt, KvinvS, qt, Y, f, U, Ud, Udd, Q, Qd, Qdd, k)
+        _correct(a, uvt, KvinvS, qt, Y, f, on, n_on, U, Ud, Udd, Q, Qd, Qdd, k)
         for m in range(n_w):
             s = U[k + 1, wdofs[m]] - r[k + 1, m, 0]
             for j in range(n_q):
@@ -256,9 +312,14 @@ def solve(system) -> Histories:
     lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     qdd0 = np.linalg.solve(br.M, W0 @ lam0)
-    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, Kvinv, KvinvS, Av, w,
-                                     system.load, br.M, br.C, Kbinv, br.B, geo.elem, geo.N, geo.r, system.u0,
-                                     system.v0, system.a0, np.zeros(br.n_q), qdd0, lam0)
+    groups = _wheel_groups(veh, w)
+    Avinv = np.zeros_like(Av)
+    for lo, hi in zip(groups[:-1], groups[1:]):
+        Avinv[lo:hi, lo:hi] = np.linalg.inv(Av[lo:hi, lo:hi])
+    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv,
+                                     groups, w, system.load, br.M, br.C, Kbinv,
+                                     bool(br.modal and _is_diagonal(br.C)), br.B, geo.elem, geo.N, geo.r,
+                                     system.u0, system.v0, system.a0, np.zeros(br.n_q), qdd0, lam0)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
 
@@ -282,3 +343,16 @@ def _is_diagonal(A: np.ndarray) -> bool:
     """Whether a square matrix has no off-diagonal entries (a modal C may be full: an imported damping
     matrix projected on the modes)."""
     return not np.any(A - np.diag(np.diag(A)))
+
+
+def _wheel_groups(vehicle, wdofs: np.ndarray) -> np.ndarray:
+    """Boundaries (in wheel order) of the groups of wheels that the vehicle's matrices couple: a
+    train's cars.  The contact forces of a group with no wheel on the bridge depend on that group
+    alone.  One group when the groups' wheels are not consecutive."""
+    pattern = sparse.csr_matrix((vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0))
+    _, label = connected_components(pattern, directed=False)
+    g = label[wdofs]
+    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+    if np.unique(g).size != starts.size:
+        return np.array([0, g.size], dtype=np.int64)
+    return np.r_[starts, g.size].astype(np.int64)
