@@ -99,6 +99,17 @@ def test_longest_runs():
     flags = np.array([[0, 1], [1, 1], [1, 0], [0, 1], [1, 1], [1, 1], [1, 1]], dtype=bool)
     np.testing.assert_array_equal(longest_runs(flags), [3, 4])
     assert longest_runs(np.zeros((4, 2), dtype=bool)).tolist() == [0, 0]
+    assert longest_runs(np.ones((5, 1), dtype=bool)).tolist() == [5]
+    # against counting step by step, on random flags (runs touching both ends included)
+    flags = np.random.default_rng(3).random((200, 7)) < np.linspace(0.05, 0.95, 7)
+    counted = []
+    for column in flags.T:
+        run = best = 0
+        for f in column:
+            run = run + 1 if f else 0
+            best = max(best, run)
+        counted.append(best)
+    np.testing.assert_array_equal(longest_runs(flags), counted)
 
 
 def test_time_step_and_modes_follow_the_contact_frequency():

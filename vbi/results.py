@@ -301,7 +301,7 @@ _VALUES = {
     "min_contact_force": lambda r: float(np.min(r.h.lam)) if r.h.lam.size else np.nan,
     "unloading_ratio": lambda r: r.unloading,
     "peak_unloading_ratio": lambda r: np.max(r.unloading, axis=0),
-    "contact_loss_share": lambda r: np.mean(r.loss, axis=0),
+    "contact_loss_share": lambda r: np.count_nonzero(r.loss, axis=0) / r.n_t,
     "longest_contact_loss": lambda r: r.longest,
     "max_unloading_ratio": lambda r: float(np.max(r.unloading)) if r.unloading.size else np.nan,
     "contact_loss_time": lambda r: float(np.max(r.longest)) if r.longest.size else 0.0,
@@ -320,11 +320,15 @@ def longest_runs(flags: np.ndarray) -> np.ndarray:
     """Length (in steps) of the longest run of consecutive True values in each column of a
     (n_t, n) boolean array."""
     n_t, n = flags.shape
+    if not flags.any():           # the usual case: the wheels never leave the rail
+        return np.zeros(n)
+    padded = np.zeros((n, n_t + 2), dtype=np.int8)
+    padded[:, 1:-1] = flags.T
+    step = np.diff(padded, axis=1)
+    col, start = np.nonzero(step == 1)       # row-major: column by column, in time order
+    end = np.nonzero(step == -1)[1]          # every run's end, in the same order as its start
     out = np.zeros(n)
-    for j in range(n):
-        edges = np.flatnonzero(np.diff(np.concatenate(([0], flags[:, j].astype(np.int8), [0]))))
-        if edges.size:
-            out[j] = np.max(edges[1::2] - edges[::2])
+    np.maximum.at(out, col, end - start)
     return out
 
 

@@ -53,9 +53,6 @@ from ..newmark import (
     effective_rhs_into,
     effective_system_into,
     lu_solve_into,
-    matmul_into,
-    matvec_into,
-    plus_product_into,
     start_histories,
     varying_row_into,
     varying_work,
@@ -142,7 +139,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
     W1 = np.empty((n_q, n_w))
     W2 = np.empty((n_q, n_w))
     WT = np.empty((n_w, n_q))
-    r0, r1, r2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    r0 = np.empty(n_w)
     M = np.empty((n, n))
     C = np.empty((n, n))
     K = np.empty((n, n))
@@ -154,15 +151,12 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
     _put(C[:n_u, :n_u], Cuu)
     _put(K[:n_u, :n_u], Kuu)
     A1, A2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
-    P1, P2, P3 = np.empty((n_u, n_q)), np.empty((n_u, n_q)), np.empty((n_u, n_q))
     X1, X2, X3 = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
-    e1, e2, e3 = np.empty(n_u), np.empty(n_u), np.empty(n_u)
     g1, g2, g3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
-    h = np.empty(n_q)
     q, qd, qdd = np.empty(n_q), np.empty(n_q), np.empty(n_q)
     uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     ud = np.empty(n_v)
-    l1, l2, l3 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    on = np.empty(n_w, np.int64)
     work = varying_work(n)
     blocks = np.empty(n_u), np.empty((n_u, n_q)), np.empty((n_q, n_q)), np.empty((n_q, 1))
     for k in range(n_t):
@@ -170,66 +164,84 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
         vv = v * v
         acc = acs[k]
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        # the wheel kinematics' rows: u_w' has v W'^T q, u_w'' has (v^2 W''^T + a W'^T) q
-        for j in range(n_q):
-            for m in range(n_w):
-                WT[m, j] = W[j, m]
-                A1[m, j] = v * W1[j, m]
-                A2[m, j] = vv * W2[j, m] + acc * W1[j, m]
+        # only the wheels on the bridge couple it to the vehicle (the others' W columns are zero)
+        n_on = 0
         for m in range(n_w):
+            if elem[k, m] >= 0:
+                on[n_on] = m
+                n_on += 1
+            g1[m] = vv * r[k, m, 2] + acc * r[k, m, 1]
+            g2[m] = v * r[k, m, 1]
             r0[m] = r[k, m, 0]
-            r1[m] = r[k, m, 1]
-            r2[m] = r[k, m, 2]
-        # upper rows, bridge columns: M = Muw W^T, C = Cuw W^T + 2 Muw A1, K = Kuw W^T + Cuw A1 + Muw A2
-        matmul_into(Muw, WT, Mur)
-        matmul_into(Cuw, WT, P1)
-        matmul_into(Muw, A1, P2)
+        # their kinematics' rows: u_w' has v W'^T q, u_w'' has (v^2 W''^T + a W'^T) q
+        for c in range(n_on):
+            m = on[c]
+            for j in range(n_q):
+                WT[c, j] = W[j, m]
+                A1[c, j] = v * W1[j, m]
+                A2[c, j] = vv * W2[j, m] + acc * W1[j, m]
+        # upper rows, bridge columns: M = Muw W^T, C = Cuw W^T + 2 Muw A1, K = Kuw W^T + Cuw A1 + Muw A2;
+        # load: f - Mx (v^2 r'' + a r') - v Cx r' - Kx r (x = u), every wheel on its profile
         for i in range(n_u):
             for j in range(n_q):
-                Cur[i, j] = P1[i, j] + 2 * P2[i, j]
-        matmul_into(Kuw, WT, P1)
-        matmul_into(Cuw, A1, P2)
-        matmul_into(Muw, A2, P3)
-        for i in range(n_u):
+                Mur[i, j] = 0.0
+                Cur[i, j] = 0.0
+                Kur[i, j] = 0.0
+            for c in range(n_on):
+                m = on[c]
+                mu, cu, ku = Muw[i, m], Cuw[i, m], Kuw[i, m]
+                if mu != 0.0 or cu != 0.0 or ku != 0.0:     # a car's own wheels only
+                    for j in range(n_q):
+                        Mur[i, j] += mu * WT[c, j]
+                        Cur[i, j] += cu * WT[c, j] + 2 * mu * A1[c, j]
+                        Kur[i, j] += ku * WT[c, j] + cu * A1[c, j] + mu * A2[c, j]
+            s = fv[i]
+            for m in range(n_w):
+                s -= Muw[i, m] * g1[m] + Cuw[i, m] * g2[m] + Kuw[i, m] * r0[m]
+            F[i] = s
+        # the wheel rows' terms of the wheels on the bridge: X = Mww W^T, Cww W^T + 2 Mww A1, ...
+        for c in range(n_on):
+            m = on[c]
             for j in range(n_q):
-                Kur[i, j] = P1[i, j] + P2[i, j] + P3[i, j]
-        # bridge rows, upper columns
-        matmul_into(W, Mwu, Mll)
-        matmul_into(W, Cwu, Cll)
-        matmul_into(W, Kwu, Kll)
-        # bridge rows, bridge columns: the bridge's own plus W times the wheel rows' terms
-        matmul_into(Mww, WT, X1)
-        matmul_into(Cww, WT, X2)
-        matmul_into(Mww, A1, X3)
-        for m in range(n_w):
-            for j in range(n_q):
-                X2[m, j] += 2 * X3[m, j]
-        plus_product_into(Mb, W, X1, Mlr)
-        plus_product_into(Cb, W, X2, Clr)
-        matmul_into(Kww, WT, X1)
-        matmul_into(Cww, A1, X2)
-        matmul_into(Mww, A2, X3)
-        for m in range(n_w):
-            for j in range(n_q):
-                X1[m, j] += X2[m, j] + X3[m, j]
-        plus_product_into(Kb, W, X1, Klr)
-        # load: f - Mx (v^2 r'' + a r') - v Cx r' - Kx r for the upper (x = u) and wheel (x = w) rows
-        for m in range(n_w):
-            g1[m] = vv * r2[m] + acc * r1[m]
-            g2[m] = v * r1[m]
-        matvec_into(Muw, g1, e1)
-        matvec_into(Cuw, g2, e2)
-        matvec_into(Kuw, r0, e3)
-        for i in range(n_u):
-            F[i] = fv[i] - e1[i] - e2[i] - e3[i]
-        matvec_into(Mww, g1, l1)
-        matvec_into(Cww, g2, l2)
-        matvec_into(Kww, r0, l3)
-        for m in range(n_w):
-            g3[m] = fv[n_u + m] - l1[m] - l2[m] - l3[m]
-        matvec_into(W, g3, h)
+                X1[c, j] = 0.0
+                X2[c, j] = 0.0
+                X3[c, j] = 0.0
+            for d in range(n_on):
+                l = on[d]
+                mw, cw, kw = Mww[m, l], Cww[m, l], Kww[m, l]
+                if mw != 0.0 or cw != 0.0 or kw != 0.0:
+                    for j in range(n_q):
+                        X1[c, j] += mw * WT[d, j]
+                        X2[c, j] += cw * WT[d, j] + 2 * mw * A1[d, j]
+                        X3[c, j] += kw * WT[d, j] + cw * A1[d, j] + mw * A2[d, j]
+            s = fv[n_u + m]
+            for l in range(n_w):
+                s -= Mww[m, l] * g1[l] + Cww[m, l] * g2[l] + Kww[m, l] * r0[l]
+            g3[c] = s
+        # bridge rows: upper columns W Mwu (and C, K); bridge columns the bridge's own plus W X; load W g3
         for i in range(n_q):
-            F[n_u + i] = h[i]
+            for l in range(n_u):
+                Mll[i, l] = 0.0
+                Cll[i, l] = 0.0
+                Kll[i, l] = 0.0
+            for j in range(n_q):
+                Mlr[i, j] = Mb[i, j]
+                Clr[i, j] = Cb[i, j]
+                Klr[i, j] = Kb[i, j]
+            s = 0.0
+            for c in range(n_on):
+                m = on[c]
+                w = W[i, m]
+                for l in range(n_u):
+                    Mll[i, l] += w * Mwu[m, l]
+                    Cll[i, l] += w * Cwu[m, l]
+                    Kll[i, l] += w * Kwu[m, l]
+                for j in range(n_q):
+                    Mlr[i, j] += w * X1[c, j]
+                    Clr[i, j] += w * X2[c, j]
+                    Klr[i, j] += w * X3[c, j]
+                s += w * g3[c]
+            F[n_u + i] = s
         if k == 0:
             varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
         else:
@@ -248,11 +260,11 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
             U[k, n_u + m] = uw[m]
             Udd[k, n_u + m] = aw[m]
             ud[n_u + m] = vw[m]
-        matvec_into(Mw, Udd[k], l1)
-        matvec_into(Cw, ud, l2)
-        matvec_into(Kw, U[k], l3)
         for m in range(n_w):
-            LAM[k, m] = fv[n_u + m] - (l1[m] + l2[m] + l3[m])
+            s = fv[n_u + m]
+            for j in range(n_v):
+                s -= Mw[m, j] * Udd[k, j] + Cw[m, j] * ud[j] + Kw[m, j] * U[k, j]
+            LAM[k, m] = s
     return Z, Zdd, U, Udd, LAM
 
 

@@ -156,6 +156,8 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, M
         for i in range(n_v):
             Fv[i] += fv[i]
         matvec_into(Kvinv, Fv, uvt)
+        # the bridge's prediction (written out in both loops: as an inlined helper taking the
+        # histories the step measured 12-22 % slower)
         if diag:
             for i in range(n_q):
                 qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])

@@ -23,6 +23,9 @@ class Smooth(Profile):
         shape = np.shape(x)
         return np.zeros(shape), np.zeros(shape), np.zeros(shape)
 
+    def table(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(np.shape(x) + (3,))
+
     @property
     def omega_max(self) -> float:
         return 0.0

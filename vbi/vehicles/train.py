@@ -20,6 +20,7 @@ as ``vehicle.car.body_mass`` (with ``car`` a mapping).
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 
@@ -143,9 +144,13 @@ def _spacings(cars: list[Vehicle], couplings: list[float]) -> tuple[tuple[str, f
 
 
 def build(node: Node) -> Vehicle:
-    cars, gaps = [], []
+    cars, gaps, built = [], [], {}
     for item, key, gap in _items(node):
-        car_node = Node(copy.deepcopy(_car_node(item, key)), key)
-        cars.append(VEHICLES.select(car_node).build(car_node))
+        content = _car_node(item, key)
+        same = json.dumps(content, sort_keys=True)
+        if same not in built:        # the identical cars of a rake are built (and checked) once
+            car_node = Node(copy.deepcopy(content), key)
+            built[same] = VEHICLES.select(car_node).build(car_node)
+        cars.append(built[same])
         gaps.append(gap)
     return train(cars, gaps)
