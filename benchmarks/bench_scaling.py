@@ -10,7 +10,8 @@ steps (the README's cost tables).  Warm, 2-core machine; each figure is the best
   (target: <= 4x one car).
 
 Columns: steps, the end-to-end ``vbi.simulate`` time and the solver's own (the compiled loop and
-its set-up), and the solver time per step.  Run: ``.venv/bin/python benchmarks/bench_scaling.py``.
+its set-up), and the solver time per step.  Run: ``.venv/bin/python benchmarks/bench_scaling.py``
+(or name the tables: ``bench_scaling.py train``).
 """
 from __future__ import annotations
 
@@ -84,7 +85,10 @@ def train() -> None:
 
 
 if __name__ == "__main__":
-    axles()
-    modes()
-    steps()
-    train()
+    # ``bench_scaling.py [axles] [modes] [steps] [train]``: the named tables only (default: all)
+    tables = {"axles": axles, "modes": modes, "steps": steps, "train": train}
+    unknown = sorted(set(sys.argv[1:]) - set(tables))
+    if unknown:
+        sys.exit(f"unknown table {', '.join(unknown)}: choose from {', '.join(tables)}")
+    for name in sys.argv[1:] or tables:
+        tables[name]()

@@ -87,12 +87,25 @@ def test_contact_force_is_never_tensile_and_follows_the_law(run):
     assert float(ds.longest_contact_loss.max()) <= float(ds.contact_loss_share.max()) * ds.time.size * dt
 
 
-def test_rigid_contact_reports_tension_as_contact_loss(run):
+def test_rigid_contact_reports_tension_as_contact_loss(run, caplog):
     ds = run("vehicle=rail_car_10dof", "speed_kmh=300", "track=fra4")
     assert float(ds.min_contact_force) < 0
     assert float(ds.max_unloading_ratio) > 1                 # tension: more than fully unloaded
     assert float(ds.contact_loss_time) > 0
     assert ds.attrs["contact_law"] == "rigid"
+    # a wheel pulling the rail is outside the model: the result says so, with the numbers
+    note = ds.attrs["validity"]
+    assert note.startswith("rigid contact carried tension: the contact force of wheels 0, 1, 2, 3 fell to")
+    assert f"{float(ds.min_contact_force) / 1e3:.1f} kN" in note
+    share = float(np.mean(ds.contact_force.values < 0))
+    assert f"negative for {100 * share:.2g} % of the wheel-steps" in note
+    assert any("outside the model's validity: rigid contact carried tension" in r.getMessage()
+               for r in caplog.records)
+    # with its wheels on Hertz springs the same run is within the models (the wheels fly instead)
+    spring = run("vehicle=rail_car_10dof", "speed_kmh=300", "track=fra4", "vehicle.contact=hertz")
+    assert spring.attrs["validity"] == "within the models' validity"
+    # and rigid contact that stays compressed is within them too
+    assert run(*RAIL).attrs["validity"] == "within the models' validity"
 
 
 def test_longest_runs():

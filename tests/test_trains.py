@@ -1,4 +1,6 @@
 """Trains of cars (vehicle.type: train): assembly, per-car outputs, solvers, factors, bad input."""
+import json
+
 import numpy as np
 import pytest
 
@@ -78,6 +80,21 @@ def test_coupled_and_lagrange_agree_on_a_train_of_rail_cars():
     b = vbi.simulate(vbi.compose(["vehicle=train", "solver=lagrange", "speed_kmh=200"]))
     assert float(b.peak_midspan_displacement) == pytest.approx(float(a.peak_midspan_displacement), rel=2e-4)
     assert float(b.peak_body_acceleration) == pytest.approx(float(a.peak_body_acceleration), rel=2e-3)
+
+
+def test_the_cars_off_the_bridge_keep_their_contact_forces():
+    # lagrange solves the contact forces of a car with no wheel on the bridge from that car alone,
+    # coupled solves everything together: on measured track, where the profile loads the wheels
+    # before and after the bridge, the forces of the wheels off it agree to 1e-4 of the peak
+    # (measured 2.7e-5: the cars carry the two methods' differences off the bridge), on it to 1 %
+    cfg = ["vehicle=train", "vehicle.n_cars=3", "speed_kmh=160", "track=german_low"]
+    a = vbi.simulate(vbi.compose([*cfg, "solver=coupled"]))
+    b = vbi.simulate(vbi.compose([*cfg, "solver=lagrange"]))
+    x = a.wheel_position.values
+    off = (x < 0) | (x > sum(json.loads(a.attrs["config"])["bridge"]["spans"]))
+    assert 0.5 < off.mean() < 0.95
+    diff = np.abs(b.contact_force.values - a.contact_force.values) / np.abs(a.contact_force.values).max()
+    assert diff[off].max() < 1e-4 and diff[~off].max() < 1e-2
 
 
 def test_a_train_with_contact_springs_can_lose_contact(run):

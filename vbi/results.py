@@ -353,8 +353,10 @@ def _var(dims, data, units: str, long_name: str, **attrs) -> xr.Variable:
     return xr.Variable(dims, data, attrs={"units": units, "long_name": long_name, **attrs})
 
 
-def validity_notes(system: System) -> list[str]:
-    """Where a run is outside the validity of its models: one sentence each (empty if none)."""
+def validity_notes(system: System, h: Histories | None = None) -> list[str]:
+    """Where a run is outside the validity of its models: one sentence each (empty if none).
+    From the system alone, what its configuration shows; with the run's histories ``h``, also
+    what the run did."""
     veh = system.vehicle
     notes = []
     springs = getattr(system.bridge.beam, "springs", {})
@@ -363,6 +365,18 @@ def validity_notes(system: System) -> list[str]:
                      "yielding deck end with a jump in its vertical velocity, which drives the deck and wheel "
                      "accelerations (not the displacements); use a contact spring for accelerations "
                      "(vehicle.contact=linear with the track stiffness, or hertz)")
+    if h is not None and veh.contact.rigid and veh.n_dofs and h.lam.size:
+        q0 = float(np.max(system.static_loads))
+        tension = h.lam < -1e-9 * q0          # below the solvers' round-off
+        if tension.any():
+            wheels = np.flatnonzero(tension.any(axis=0))
+            which = ("wheel " if wheels.size == 1 else "wheels ") + ", ".join(str(m) for m in wheels)
+            notes.append(f"rigid contact carried tension: the contact force of {which} fell to "
+                         f"{float(np.min(h.lam)) / 1e3:.1f} kN (static load {q0 / 1e3:.1f} kN) and was negative "
+                         f"for {100 * float(np.mean(tension)):.2g} % of the wheel-steps; a real wheel leaves the "
+                         "rail there, which rigid contact cannot model (it holds the wheel down and the response "
+                         "that follows is not physical); use a contact spring (vehicle.contact=hertz, or linear "
+                         "with the track stiffness)")
     return notes
 
 
@@ -418,7 +432,7 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Da
         "time_last_axle_leaves": system.t_exit,
         "acceleration": float(system.accelerations[0]),
         "contact_law": veh.contact.law,
-        "validity": " ".join(validity_notes(system)) or "within the models' validity",
+        "validity": " ".join(validity_notes(system, h)) or "within the models' validity",
         **br.info,
         **(attrs or {}),
     })

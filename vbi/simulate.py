@@ -31,7 +31,7 @@ def simulate(cfg: DictConfig | dict) -> xr.Dataset:
     """
     cfg = plain(cfg)
     system, hist = run(cfg)
-    for note in validity_notes(system):
+    for note in validity_notes(system, hist):
         logging.getLogger("vbi").warning("outside the model's validity: %s", note)
     return to_dataset(system, hist, {
         "solver": cfg["solver"]["name"],

@@ -19,8 +19,9 @@ With an acceleration ``a`` (a vehicle that speeds up or brakes) ``u_w''`` gains 
 Newmark enforces the equations at t + dt with the matrices at t + dt.  The step's linear system
 is solved exactly by block elimination: the upper-vehicle block ``a0 Muu + a1 Cuu + Kuu`` of the
 effective matrix is constant and inverted once, and each step factorises only the bridge rows'
-Schur complement (n_q unknowns).  The contact force is recovered from the wheel equations; the
-gap is zero by construction.
+Schur complement (n_q unknowns).  Only the wheels on the bridge enter the wheel-dependent blocks
+(the others' ``W`` columns are zero), so a train's cars off the bridge add only their constant
+rows.  The contact force is recovered from the wheel equations; the gap is zero by construction.
 
 Contact springs (``vehicle.contact`` = ``hertz`` or ``linear``)
 --------------------------------------------------------------
@@ -70,7 +71,7 @@ def _put(D, X):
 
 
 @njit(cache=True, inline="always")
-def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
+def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, coupled_row, work, blocks):
     """The Newmark step to row ``k >= 1`` of the coupled histories, as
     :func:`vbi.newmark.varying_row_into`, with the system solved by block elimination: its
     upper-vehicle block ``Auu = a0 Muu + a1 Cuu + Kuu`` is constant (``Auu_inv`` its inverse), so
@@ -80,7 +81,8 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
     y, Y, S, sb = blocks
     n_q = F.size - n_u
     effective_system_into(a, M, C, K, F, Z, Zd, Zdd, k, n_u, h, c, x, Keff)   # all but Auu
-    # Y = Auu^-1 Aub, y = Auu^-1 b_u (a train's Auu^-1 is block-diagonal: its zeros are skipped)
+    # Y = Auu^-1 Aub, y = Auu^-1 b_u (a train's Auu^-1 is block-diagonal: its zeros are skipped, and
+    # so are the rows of Aub that are zero: upper DOFs with no wheel on the bridge)
     for i in range(n_u):
         for j in range(n_q):
             Y[i, j] = 0.0
@@ -88,8 +90,9 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks):
         for l in range(n_u):
             g = Auu_inv[i, l]
             if g != 0.0:
-                for j in range(n_q):
-                    Y[i, j] += g * Keff[l, n_u + j]
+                if coupled_row[l]:
+                    for j in range(n_q):
+                        Y[i, j] += g * Keff[l, n_u + j]
                 t += g * x[l, 0]
         y[i] = t
     # S = Abb - Abu Y, s = b_b - Abu y
@@ -157,6 +160,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
     uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     ud = np.empty(n_v)
     on = np.empty(n_w, np.int64)
+    coupled_row = np.empty(n_u, np.bool_)
     work = varying_work(n)
     blocks = np.empty(n_u), np.empty((n_u, n_q)), np.empty((n_q, n_q)), np.empty((n_q, 1))
     for k in range(n_t):
@@ -187,10 +191,12 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
                 Mur[i, j] = 0.0
                 Cur[i, j] = 0.0
                 Kur[i, j] = 0.0
+            coupled_row[i] = False
             for c in range(n_on):
                 m = on[c]
                 mu, cu, ku = Muw[i, m], Cuw[i, m], Kuw[i, m]
                 if mu != 0.0 or cu != 0.0 or ku != 0.0:     # a car's own wheels only
+                    coupled_row[i] = True
                     for j in range(n_q):
                         Mur[i, j] += mu * WT[c, j]
                         Cur[i, j] += cu * WT[c, j] + 2 * mu * A1[c, j]
@@ -245,7 +251,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
         if k == 0:
             varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
         else:
-            _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, work, blocks)
+            _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, coupled_row, work, blocks)
         # the wheels follow the bridge and the profile; their equations give the contact force
         for j in range(n_q):
             q[j] = Z[k, n_u + j]

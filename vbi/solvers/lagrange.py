@@ -41,8 +41,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state
 from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
@@ -351,8 +349,17 @@ def _wheel_groups(vehicle, wdofs: np.ndarray) -> np.ndarray:
     """Boundaries (in wheel order) of the groups of wheels that the vehicle's matrices couple: a
     train's cars.  The contact forces of a group with no wheel on the bridge depend on that group
     alone.  One group when the groups' wheels are not consecutive."""
-    pattern = sparse.csr_matrix((vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0))
-    _, label = connected_components(pattern, directed=False)
+    coupled = (vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0)
+    coupled |= coupled.T
+    label = np.full(coupled.shape[0], -1)
+    for seed in range(label.size):        # the connected components, by depth-first search
+        if label[seed] < 0:
+            label[seed] = seed
+            stack = [seed]
+            while stack:
+                new = np.flatnonzero(coupled[stack.pop()] & (label < 0))
+                label[new] = seed
+                stack.extend(new.tolist())
     g = label[wdofs]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
     if np.unique(g).size != starts.size:
