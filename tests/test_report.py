@@ -103,6 +103,32 @@ study:
     _check_html(tmp_path / "report.html")
 
 
+def test_many_combinations_are_drawn_as_their_range():
+    # a train x speed grid: against the train, 40 speeds are too many lines to tell apart, so the
+    # figure draws per train the largest, the median and the range over the speeds
+    import xarray as xr
+
+    from vbi.report import figures as fg
+    trains = [f"hslm_a{i}" for i in (1, 2, 10)]
+    speeds = np.linspace(150, 420, 40)
+    train, speed = np.meshgrid(np.arange(3), speeds, indexing="ij")
+    peak = (1 + train) * np.sin(speed / 40) ** 2
+    peak[2, 5] = np.nan                                # a failed sample is left out
+    ds = xr.Dataset({"train": ("sample", np.array(trains)[train.ravel()]),
+                     "speed_kmh": ("sample", speed.ravel(), {"units": "km/h"}),
+                     "daf": ("sample", peak.ravel(), {"units": "1"})})
+    fig = fg.response_vs_factor(ds, "train", ["daf"], ["speed_kmh"])
+    ax = fig.axes[0]
+    largest, median = (line.get_ydata() for line in ax.get_lines())
+    np.testing.assert_allclose(largest, np.nanmax(peak, axis=1))
+    np.testing.assert_allclose(median, np.nanmedian(peak, axis=1))
+    assert [t.get_text() for t in ax.get_xticklabels()] == trains      # hslm_a2 before hslm_a10
+    assert len(fig.legends[0].get_texts()) == 3
+    # against the speed, the three trains stay one line each
+    fig = fg.response_vs_factor(ds, "speed_kmh", ["daf"], ["train"])
+    assert len(fig.axes[0].get_lines()) == 3
+
+
 def test_resonance_speeds_of_the_rail_car():
     cfg = vbi.compose(["vehicle=rail_car_10dof"])
     from omegaconf import OmegaConf

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 
 import numpy as np
 import xarray as xr
@@ -146,24 +147,34 @@ def scatter(ds: xr.Dataset, output: str, factors: list[str]) -> Figure:
     return fig
 
 
+MAX_LINES = 12   # more combinations of the other factors than this: their range, not one line each
+
+
 @styled
 def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: list[str],
                        resonances: list[tuple[str, float]] | None = None) -> Figure:
-    """Grid designs: each output against one factor, one line per combination of the others."""
+    """Grid designs: each output against one factor, one line per combination of the others (more
+    than :data:`MAX_LINES` of them: the largest, the median and the range over them)."""
     fig, axes = new_figure(len(outputs), ncols=2, height=2.4)
     xs, _ = display(ds[factor].attrs.get("units", "1"))
     keys = [tuple(ds[o].values[i] for o in others) for i in range(ds.sizes["sample"])]
     groups = sorted(set(keys), key=str)
+    numeric = ds[factor].values.dtype.kind in "fi"
     for ax, out in zip(axes, outputs):
         ys, _ = display(ds[out].attrs.get("units", "1"))
-        for g in groups:
-            idx = [i for i, k in enumerate(keys) if k == g]
-            xv = ds[factor].values[idx]
-            order = np.argsort(xv) if xv.dtype.kind in "fi" else np.arange(len(idx))
-            xplot = xv[order] * xs if xv.dtype.kind in "fi" else xv[order]
-            name = ", ".join(f"{o} = {_fmt(v)}" for o, v in zip(others, g)) or None
-            ax.plot(xplot, ds[out].values[idx][order] * ys, marker="o", ms=3, ls=LINESTYLES[groups.index(g) % 4],
-                    label=name)
+        if len(groups) > MAX_LINES:
+            _range_over_others(ax, ds[factor].values, ds[out].values * ys, xs, numeric, others, len(groups))
+        else:
+            for g in groups:
+                idx = [i for i, k in enumerate(keys) if k == g]
+                xv = ds[factor].values[idx]
+                order = np.argsort(xv) if numeric else np.arange(len(idx))
+                xplot = xv[order] * xs if numeric else xv[order]
+                name = ", ".join(f"{o} = {_fmt(v)}" for o, v in zip(others, g)) or None
+                ax.plot(xplot, ds[out].values[idx][order] * ys, marker="o", ms=3,
+                        ls=LINESTYLES[groups.index(g) % 4], label=name)
+        if not numeric:
+            ax.tick_params(axis="x", labelrotation=45)
         for text, v in resonances or []:
             ax.axvline(v, color="0.4", ls=":", lw=1)
             ax.annotate(text, (v, 1), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
@@ -173,6 +184,29 @@ def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: 
     if len(groups) > 1:
         _legend_below(fig, axes[0])
     return fig
+
+
+def _range_over_others(ax, x: np.ndarray, y: np.ndarray, xs: float, numeric: bool, others: list[str],
+                       n: int) -> None:
+    """Per value of the factor, the largest, the median and the range of ``y`` over the ``n``
+    combinations of the other factors (failed samples, NaN, left out)."""
+    levels = np.unique(x)
+    if not numeric:       # natural order: hslm_a2 before hslm_a10
+        levels = np.array(sorted(levels, key=lambda v: [int(t) if t.isdigit() else t
+                                                        for t in re.split(r"(\d+)", str(v))]))
+    rows = [y[x == v] for v in levels]
+    rows = [r[np.isfinite(r)] for r in rows]
+    keep = [i for i, r in enumerate(rows) if r.size]
+    pos = levels[keep] * xs if numeric else np.arange(levels.size)[keep]
+    hi = np.array([rows[i].max() for i in keep])
+    lo = np.array([rows[i].min() for i in keep])
+    mid = np.array([np.median(rows[i]) for i in keep])
+    over = ", ".join(others)
+    ax.fill_between(pos, lo, hi, color="C0", alpha=0.2, lw=0, label=f"range over {over} ({n} combinations)")
+    ax.plot(pos, hi, marker="o", ms=3, color="C0", label=f"largest over {over}")
+    ax.plot(pos, mid, ls="--", color="C0", label="median")
+    if not numeric:
+        ax.set_xticks(np.arange(levels.size), [str(v) for v in levels])
 
 
 def _fmt(v) -> str:
