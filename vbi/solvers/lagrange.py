@@ -20,10 +20,12 @@ trapezoidal rule leaves an undamped (-1)^n parasitic mode in the constrained DOF
 several heavy wheelsets on a fine FE bridge the moving constraints pump it into an instability.
 The projection touches only the wheel DOFs and does not affect the displacement constraint.
 
-A train's cars are coupled only through the bridge (``Av`` is block-diagonal, one block per car):
-the contact forces of a car with no wheel on the bridge solve its own constant block, whose
-inverse is computed once, and the step's Cholesky factorisation covers only the wheels of the
-cars on the bridge.  With a modal bridge the bridge's products are diagonal.
+A train's cars are coupled only through the bridge.  Inside the solver its DOFs are reordered car
+by car, so that the vehicle's matrices are block-diagonal with one block per car, and the
+vehicle's products run over each car's block only.  The contact forces of a car with no wheel on
+the bridge solve its own constant block of ``Av`` (inverted once), and the step's Cholesky
+factorisation covers only the wheels of the cars on the bridge.  With a modal bridge the
+bridge's products are diagonal.
 
 Contact springs (``vehicle.contact`` = ``hertz`` or ``linear``)
 --------------------------------------------------------------
@@ -75,15 +77,40 @@ def _cholesky_solve(A, b, x, n):
 
 
 @njit(cache=True, inline="always")
-def _correct(a, uvt, KvinvS, qt, Y, f, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k):
+def _block_prediction(a, M, C, Kinv, f, u, v, acc, h, c, F, out, blocks):
+    """``out = Kinv (f + M h + C c)`` (the history part of P_eff, as effective_rhs_into) for
+    block-diagonal ``M, C, Kinv`` with diagonal blocks ``[blocks[g], blocks[g + 1])``."""
+    for j in range(u.size):
+        h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
+        c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
+    for g in range(blocks.size - 1):
+        # unsigned bounds: the compiler then knows the indices are not negative (no wraparound
+        # test on each access), and vectorises the sums as it does the dense ones
+        lo, hi = np.uint64(blocks[g]), np.uint64(blocks[g + 1])
+        for i in range(lo, hi):
+            s = f[i]
+            for j in range(lo, hi):
+                s += M[i, j] * h[j] + C[i, j] * c[j]
+            F[i] = s
+        for i in range(lo, hi):
+            s = 0.0
+            for j in range(lo, hi):
+                s += Kinv[i, j] * F[j]
+            out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _correct(a, uvt, KvinvS, qt, Y, f, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k, blocks, groups):
     """Step ``k -> k + 1`` from the predictions and the contact forces ``f``:
-    ``u = u~ - Kv_bar^-1 S f``, ``q = q~ + Kb_bar^-1 W f``, then their velocities and accelerations."""
+    ``u = u~ - Kv_bar^-1 S f``, ``q = q~ + Kb_bar^-1 W f``, then their velocities and accelerations
+    (``blocks``, ``groups``: each car's DOFs and wheels)."""
     u1, q1 = U[k + 1], Q[k + 1]
-    for i in range(uvt.size):
-        s = uvt[i]
-        for m in range(f.size):
-            s -= KvinvS[i, m] * f[m]
-        u1[i] = s
+    for g in range(blocks.size - 1):
+        for i in range(np.uint64(blocks[g]), np.uint64(blocks[g + 1])):
+            s = uvt[i]
+            for m in range(np.uint64(groups[g]), np.uint64(groups[g + 1])):
+                s -= KvinvS[i, m] * f[m]
+            u1[i] = s
     advance_into(a, u1, U[k], Ud[k], Udd[k], Ud[k + 1], Udd[k + 1])
     for i in range(qt.size):
         s = qt[i]
@@ -122,7 +149,7 @@ def _on_bridge(elem, k, sel):
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
+def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
           elem, N, r, u0, v0, acc0, q0, qdd0, lam0):
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
@@ -150,10 +177,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, M
     n_g = groups.size - 1
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
-        effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
-        for i in range(n_v):
-            Fv[i] += fv[i]
-        matvec_into(Kvinv, Fv, uvt)
+        _block_prediction(a, Mv, Cv, Kvinv, fv, U[k], Ud[k], Udd[k], hv, cv, Fv, uvt, blocks)
         # the bridge's prediction (written out in both loops: as an inlined helper taking the
         # histories the step measured 12-22 % slower)
         if diag:
@@ -197,7 +221,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, M
         _cholesky_solve(A, rhs, xs, n_s)
         for c in range(n_s):
             lam[sel[c]] = xs[c]
-        _correct(a, uvt, KvinvS, qt, Y, lam, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k)
+        _correct(a, uvt, KvinvS, qt, Y, lam, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k, blocks, groups)
         u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
         q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
         # project the wheel velocity and acceleration onto the constraint (module docstring)
@@ -209,17 +233,18 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, groups, wdofs, fv, M
             GAP[k + 1, m] = u1[d] - uw[m]
         # contact force from the wheel equations with the projected kinematics: the multiplier
         # itself carries the index-3 step-to-step noise of the trapezoidal rule
-        for m in range(n_w):
-            d = wdofs[m]
-            s = fv[d]
-            for j in range(n_v):
-                s -= Mv[d, j] * udd1[j] + Cv[d, j] * ud1[j] + Kv[d, j] * u1[j]
-            LAM[k + 1, m] = s
+        for g in range(n_g):
+            for m in range(groups[g], groups[g + 1]):
+                d = wdofs[m]
+                s = fv[d]
+                for j in range(np.uint64(blocks[g]), np.uint64(blocks[g + 1])):
+                    s -= Mv[d, j] * udd1[j] + Cv[d, j] * ud1[j] + Kv[d, j] * u1[j]
+                LAM[k + 1, m] = s
     return Q, Qdd, U, Udd, LAM, GAP
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
+def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
                  u0, v0, acc0, q0, qdd0, f0, kc, pc, cc, tol, diag):
     """The time loop with contact springs (module docstring); returns the histories and the first
     step whose contact forces did not converge (-1: none)."""
@@ -245,10 +270,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
     on = np.empty(n_w, np.int64)
     for k in range(n_t - 1):
         v = vs[k + 1]
-        effective_rhs_into(a, Mv, Cv, U[k], Ud[k], Udd[k], hv, cv, Fv)
-        for i in range(n_v):
-            Fv[i] += fv[i]
-        matvec_into(Kvinv, Fv, uvt)
+        _block_prediction(a, Mv, Cv, Kvinv, fv, U[k], Ud[k], Udd[k], hv, cv, Fv, uvt, blocks)
         fill_spring_rows(B, elem, N, k + 1, W, W1)
         if diag:
             for i in range(n_q):
@@ -282,7 +304,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, wdofs, fv, Mb, Cb, Kbinv, B, 
                 Ad[m, l] = a[1] * A[m, l] + v * s1
         if interface_forces(A, Ad, d0, dd0, kc, pc, cc, f, tol) < 0 and fail < 0:
             fail = k + 1
-        _correct(a, uvt, KvinvS, qt, Y, f, on, n_on, U, Ud, Udd, Q, Qd, Qdd, k)
+        _correct(a, uvt, KvinvS, qt, Y, f, on, n_on, U, Ud, Udd, Q, Qd, Qdd, k, blocks, groups)
         for m in range(n_w):
             s = U[k + 1, wdofs[m]] - r[k + 1, m, 0]
             for j in range(n_q):
@@ -301,41 +323,39 @@ def solve(system) -> Histories:
     """Solve the interaction with localized Lagrange multipliers."""
     a = system.newmark
     veh, br, geo = system.vehicle, system.bridge, system.geo
-    Mv, Cv, Kv = veh.M, veh.C, veh.K
-    w = np.ascontiguousarray(veh.contact_dofs, dtype=np.int64)
+    # each car's DOFs contiguous (a train lists every car's upper DOFs, then every wheel)
+    order, blocks, groups = _cars(veh)
+    permuted = bool(np.any(order != np.arange(order.size)))
+    Mv, Cv, Kv = ((np.ascontiguousarray(X[np.ix_(order, order)]) if permuted else X) for X in (veh.M, veh.C, veh.K))
+    fv, u0, v0, acc0 = ((np.ascontiguousarray(x[order]) if permuted else x)
+                        for x in (system.load, system.u0, system.v0, system.a0))
+    w = np.argsort(order)[np.asarray(veh.contact_dofs, dtype=np.int64)]
     Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
-    if not veh.contact.rigid:
-        return _solve_spring(system, Kvinv, KvinvS, Av, w, Kbinv)
-    lam0 = system.load[w] - (veh.M[w] @ system.a0 + veh.C[w] @ system.v0 + veh.K[w] @ system.u0)
+    diag = bool(br.modal and _is_diagonal(br.C))
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
-    qdd0 = np.linalg.solve(br.M, W0 @ lam0)
-    groups = _wheel_groups(veh, w)
-    Avinv = np.zeros_like(Av)
-    for lo, hi in zip(groups[:-1], groups[1:]):
-        Avinv[lo:hi, lo:hi] = np.linalg.inv(Av[lo:hi, lo:hi])
-    Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv,
-                                     groups, w, system.load, br.M, br.C, Kbinv,
-                                     bool(br.modal and _is_diagonal(br.C)), br.B, geo.elem, geo.N, geo.r,
-                                     system.u0, system.v0, system.a0, np.zeros(br.n_q), qdd0, lam0)
-    return Histories(Q, Qdd, U, Udd, LAM, GAP)
-
-
-def _solve_spring(system, Kvinv, KvinvS, Av, w, Kbinv) -> Histories:
-    """The contact-spring variant of :func:`solve` (module docstring)."""
-    veh, br, geo = system.vehicle, system.bridge, system.geo
-    k, p, c = veh.contact.parameters(system.static_loads)
-    f0 = system.spring_forces0
-    W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
-    qdd0 = np.linalg.solve(br.M, W0 @ f0)
-    Q, Qdd, U, Udd, LAM, GAP, fail = _loop_spring(
-        system.newmark, system.speeds, veh.M, veh.C, Kvinv, KvinvS, Av, w, system.load, br.M, br.C, Kbinv,
-        br.B, geo.elem, geo.N, geo.r, system.u0, system.v0, system.a0, np.zeros(br.n_q), qdd0, f0, k, p, c,
-        contact_tolerance(system),
-        bool(br.modal and _is_diagonal(br.C)))
-    check_converged(system, fail)
+    if veh.contact.rigid:
+        lam0 = fv[w] - (Mv[w] @ acc0 + Cv[w] @ v0 + Kv[w] @ u0)
+        Avinv = np.zeros_like(Av)
+        for lo, hi in zip(groups[:-1], groups[1:]):
+            Avinv[lo:hi, lo:hi] = np.linalg.inv(Av[lo:hi, lo:hi])
+        Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, Kvinv, KvinvS, Av,
+                                         Avinv, blocks, groups, w, fv, br.M, br.C, Kbinv, diag, br.B, geo.elem,
+                                         geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q),
+                                         np.linalg.solve(br.M, W0 @ lam0), lam0)
+    else:
+        k, p, c = veh.contact.parameters(system.static_loads)
+        f0 = system.spring_forces0
+        Q, Qdd, U, Udd, LAM, GAP, fail = _loop_spring(
+            a, system.speeds, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, w, fv, br.M, br.C, Kbinv, br.B, geo.elem,
+            geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q), np.linalg.solve(br.M, W0 @ f0), f0, k, p, c,
+            contact_tolerance(system), diag)
+        check_converged(system, fail)
+    if permuted:
+        back = np.argsort(order)
+        U, Udd = U[:, back], Udd[:, back]
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
 
@@ -345,14 +365,21 @@ def _is_diagonal(A: np.ndarray) -> bool:
     return not np.any(A - np.diag(np.diag(A)))
 
 
-def _wheel_groups(vehicle, wdofs: np.ndarray) -> np.ndarray:
-    """Boundaries (in wheel order) of the groups of wheels that the vehicle's matrices couple: a
-    train's cars.  The contact forces of a group with no wheel on the bridge depend on that group
-    alone.  One group when the groups' wheels are not consecutive."""
+def _cars(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The groups of DOFs that the vehicle's matrices couple (a train's cars, in the order of
+    their wheels): the DOF order that makes each contiguous, and the boundaries of each group's
+    DOFs and of its wheels in that order.  The contact forces of a car with no wheel on the
+    bridge depend on that car alone, and its products need only its own block.  One group when a
+    DOF group has no wheel or the groups' wheels are not consecutive."""
+    n = vehicle.M.shape[0]
+    wdofs = np.asarray(vehicle.contact_dofs, dtype=np.int64)
+    one = (np.arange(n), np.array([0, n], dtype=np.int64), np.array([0, wdofs.size], dtype=np.int64))
+    if len(vehicle.bodies) <= 1:        # one car: one group (the search costs 0.06 ms a run)
+        return one
     coupled = (vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0)
     coupled |= coupled.T
-    label = np.full(coupled.shape[0], -1)
-    for seed in range(label.size):        # the connected components, by depth-first search
+    label = np.full(n, -1)
+    for seed in range(n):               # the connected components, by depth-first search
         if label[seed] < 0:
             label[seed] = seed
             stack = [seed]
@@ -362,6 +389,9 @@ def _wheel_groups(vehicle, wdofs: np.ndarray) -> np.ndarray:
                 stack.extend(new.tolist())
     g = label[wdofs]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
-    if np.unique(g).size != starts.size:
-        return np.array([0, g.size], dtype=np.int64)
-    return np.r_[starts, g.size].astype(np.int64)
+    if np.unique(g).size != starts.size or np.unique(label).size != starts.size:
+        return one
+    members = [np.flatnonzero(label == comp) for comp in g[starts]]
+    order = np.concatenate(members)
+    blocks = np.r_[0, np.cumsum([m.size for m in members])].astype(np.int64)
+    return order, blocks, np.r_[starts, g.size].astype(np.int64)
