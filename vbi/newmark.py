@@ -14,8 +14,8 @@ from numba import njit
 
 # The time loops' floating-point flags: sums may be reassociated and a multiply-add fused, so that
 # the small dot products of every step vectorise (SIMD) instead of adding one term at a time.  It
-# moves results at round-off only (about 1e-12 of the peak over a run) and keeps IEEE inf/NaN
-# semantics, so a run that blows up still ends in the solvers' finiteness check.
+# moves results at round-off only (at most 2e-11 of the peak over a run, measured) and keeps
+# IEEE inf/NaN semantics, so a run that blows up still ends in the solvers' finiteness check.
 LOOP_MATH = {"reassoc", "contract"}
 
 
