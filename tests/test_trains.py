@@ -97,6 +97,22 @@ def test_the_cars_off_the_bridge_keep_their_contact_forces():
     assert diff[off].max() < 1e-4 and diff[~off].max() < 1e-2
 
 
+def test_a_mixed_train_agrees_between_solvers():
+    # cars of different sizes (10, 2 and 10 DOFs): lagrange reorders the DOFs car by car inside
+    # the solver and maps them back; coupled keeps the train's order (measured: 2.1e-4 of the
+    # peak deck displacement, 3.6e-6 of the largest vehicle displacement)
+    cfg = plain(vbi.compose(["vehicle=train", "speed_kmh=160", "track=german_low"]))
+    cars = ["rail_car_10dof", {**QUARTER, "wheel_mass": 300.0, "coupling": 5.0},
+            {"preset": "rail_car_10dof", "coupling": 4.0}]
+    cfg["vehicle"] = {"type": "train", "contact": "rigid", "cars": cars}
+    a, b = (vbi.simulate(cfg | {"solver": plain(vbi.compose([f"solver={s}"]))["solver"]})
+            for s in ("coupled", "lagrange"))
+    assert b.sizes["dof"] == 22 and list(b.dof.values) == list(a.dof.values)
+    for name, tol in (("midspan_displacement", 1e-3), ("vehicle_displacement", 1e-4)):
+        x, y = a[name].values, b[name].values
+        assert np.abs(y - x).max() < tol * np.abs(x).max(), name
+
+
 def test_a_train_with_contact_springs_can_lose_contact(run):
     ds = run("vehicle=train", "vehicle.contact=linear", "vehicle.contact_stiffness=1.5e8",
              "vehicle.contact_damping=1e5", "track=german_high", "speed_kmh=300")
