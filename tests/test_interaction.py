@@ -82,6 +82,23 @@ def test_embs_is_a_close_approximation(rail):
     assert float(e.peak_midspan_displacement) != pytest.approx(float(m.peak_midspan_displacement), rel=1e-4)
 
 
+def test_embs_forms_its_contact_mass_from_the_wheels_on_the_bridge():
+    # a wheel off the bridge (a zero column of W) drops out of the contact mass when the wheel
+    # masses and dampers do not couple the wheels: the bridge response is the one formed over
+    # every wheel, to round-off, on a 3-car train that enters and leaves the bridge
+    from vbi.solvers import embs
+    s = build_system(vbi.compose(["vehicle=train", "vehicle.n_cars=3", "speed_kmh=250", "track=class5",
+                                  "solver=embs"]))
+    w = s.vehicle.contact_dofs
+    args = (s.newmark, float(s.speed), s.bridge.M, s.bridge.C, s.bridge.K, np.linalg.inv(s.bridge.M),
+            np.linalg.inv(s.vehicle.M[np.ix_(w, w)]), np.ascontiguousarray(s.vehicle.C[np.ix_(w, w)]),
+            s.static_loads, s.bridge.B, s.geo.elem, s.geo.N, s.geo.r, np.zeros(s.bridge.n_q))
+    on_bridge, every_wheel = embs._loop(*args, True), embs._loop(*args, False)
+    assert 0.5 < np.mean(s.geo.elem < 0) < 0.95
+    for x, y in zip(on_bridge, every_wheel):
+        assert np.abs(x - y).max() < 1e-10 * np.abs(y).max()
+
+
 def test_static_wheel_loads_and_equilibrium(rail):
     ds = rail["lagrange"]
     # (m_c/4 + m_t/2 + m_w) g = 113.016 kN per wheelset, at rest on rigid ground at t = 0

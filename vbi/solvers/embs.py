@@ -12,7 +12,10 @@ with the contact mass ``Ga = G^-1``, ``G = Mww^-1 + W^T Mb^-1 W`` (Eq. 3.45) and
 
 (P = static wheel loads).  These are the exact contact-force terms of Eq. (3.47) up to first
 order in the frequency ratio: the primary-suspension *stiffness* terms (stiffness ratio K) and
-the upper-vehicle response are dropped.  The vehicle is then driven by the bridge motion under
+the upper-vehicle response are dropped.  A wheel off the bridge is a zero column of ``W``: when
+the wheels' mass and damping matrices are diagonal it drops out of ``Ga`` and of every term, so
+each step forms them for the wheels on the bridge only (a train's cars off it add nothing to
+the bridge's step).  The vehicle is then driven by the bridge motion under
 its wheels.  EMBS is an approximation: its error against ``coupled`` is reported in the README.
 """
 from __future__ import annotations
@@ -26,7 +29,6 @@ from ..newmark import (
     lu_solve_into,
     matmul_into,
     matvec_into,
-    plus_product_into,
     start_histories,
     varying_row_into,
     varying_work,
@@ -37,7 +39,9 @@ from .moving_load import driven_vehicle
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0):
+def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled):
+    """``decoupled``: the wheels' mass and damping matrices are diagonal, so a wheel off the bridge
+    (a zero column of W) drops out of the contact mass and only the wheels on it are formed."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
     Q, Qd, Qdd = start_histories(n_t, q0, q0, q0)    # from rest; row 0's acceleration is solved at k = 0
@@ -57,52 +61,88 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0):
     WGa = np.empty((n_q, n_w))
     C = np.empty((n_q, n_q))
     K = np.empty((n_q, n_q))
-    Fs, f1, f3, F = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
-    f2, g1, g2 = np.empty(n_w), np.empty(n_w), np.empty(n_w)
+    Fs, f1, F = np.empty(n_q), np.empty(n_q), np.empty(n_q)
+    f2 = np.empty(n_w)
+    sel = np.empty(n_w, np.int64)
     work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        for j in range(n_q):
-            for m in range(n_w):
-                WT[m, j] = W[j, m]
-                W1T[m, j] = W1[j, m]
-                W2T[m, j] = W2[j, m]
-        # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1
-        matmul_into(WT, Mbinv, X1)
-        matmul_into(X1, W, G)
+        # the wheels that enter the contact mass: those on the bridge (all of them when coupled)
+        n = 0
         for m in range(n_w):
-            for l in range(n_w):
-                G[m, l] = Mwwinv[m, l] + G[m, l]
-                Ga[m, l] = 1.0 if m == l else 0.0
-        lu_solve_into(G, Ga)
-        matmul_into(W, Ga, WGa)
+            if elem[k, m] >= 0 or not decoupled:
+                sel[n] = m
+                n += 1
+        for c in range(n):
+            m = sel[c]
+            for j in range(n_q):
+                WT[c, j] = W[j, m]
+                W1T[c, j] = W1[j, m]
+                W2T[c, j] = W2[j, m]
+        # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1 of the selected wheels
+        for c in range(n):
+            for i in range(n_q):
+                s = 0.0
+                for j in range(n_q):
+                    s += WT[c, j] * Mbinv[j, i]
+                X1[c, i] = s
+        for c in range(n):
+            for d in range(n):
+                s = Mwwinv[sel[c], sel[d]]
+                for j in range(n_q):
+                    s += X1[c, j] * WT[d, j]
+                G[c, d] = s
+                Ga[c, d] = 1.0 if c == d else 0.0
+        lu_solve_into(G[:n, :n], Ga[:n, :n])
+        for i in range(n_q):
+            for d in range(n):
+                s = 0.0
+                for c in range(n):
+                    s += WT[c, i] * Ga[c, d]
+                WGa[i, d] = s
         # C = Cb + W Ga (Mww^-1 Cww W^T + 2 v W'^T - W^T Mb^-1 Cb)
-        matmul_into(Dw, WT, X1)
-        matmul_into(WT, MbinvC, X2)
-        for m in range(n_w):
-            for j in range(n_q):
-                X1[m, j] += 2 * v * W1T[m, j] - X2[m, j]
-        plus_product_into(Cb, WGa, X1, C)
         # K = Kb + W Ga (v Mww^-1 Cww W'^T + v^2 W''^T - W^T Mb^-1 Kb)
-        matmul_into(Dw, W1T, X1)
-        matmul_into(WT, MbinvK, X2)
-        for m in range(n_w):
+        for c in range(n):
             for j in range(n_q):
-                X1[m, j] = v * X1[m, j] + vv * W2T[m, j] - X2[m, j]
-        plus_product_into(Kb, WGa, X1, K)
+                x1 = 0.0
+                x2 = 0.0
+                for d in range(n):
+                    g = Dw[sel[c], sel[d]]
+                    x1 += g * WT[d, j]
+                    x2 += g * W1T[d, j]
+                y1 = 0.0
+                y2 = 0.0
+                for i in range(n_q):
+                    y1 += WT[c, i] * MbinvC[i, j]
+                    y2 += WT[c, i] * MbinvK[i, j]
+                X1[c, j] = x1 + 2 * v * W1T[c, j] - y1
+                X2[c, j] = v * x2 + vv * W2T[c, j] - y2
+        for i in range(n_q):
+            for j in range(n_q):
+                sc = Cb[i, j]
+                sk = Kb[i, j]
+                for c in range(n):
+                    sc += WGa[i, c] * X1[c, j]
+                    sk += WGa[i, c] * X2[c, j]
+                C[i, j] = sc
+                K[i, j] = sk
         # F = W P - W Ga (W^T Mb^-1 W P + v Mww^-1 Cww r' + v^2 r'')
         matvec_into(W, P, Fs)
         matvec_into(Mbinv, Fs, f1)
-        matvec_into(WT, f1, f2)
-        for m in range(n_w):
-            g1[m] = r[k, m, 1]
-        matvec_into(Dw, g1, g2)
-        for m in range(n_w):
-            f2[m] += v * g2[m] + vv * r[k, m, 2]
-        matvec_into(WGa, f2, f3)
+        for c in range(n):
+            m = sel[c]
+            s = vv * r[k, m, 2]
+            for j in range(n_q):
+                s += WT[c, j] * f1[j]
+            for d in range(n):
+                s += v * Dw[m, sel[d]] * r[k, sel[d], 1]
+            f2[c] = s
         for i in range(n_q):
-            F[i] = Fs[i] - f3[i]
+            s = 0.0
+            for c in range(n):
+                s += WGa[i, c] * f2[c]
+            F[i] = Fs[i] - s
         varying_row_into(a, Mb, C, K, F, Q, Qd, Qdd, k, work)
     return Q, Qd, Qdd
 
@@ -120,9 +160,11 @@ def solve(system) -> Histories:
     if np.any(np.diag(Mww) <= 0):
         raise ValueError("solver.name = 'embs' needs a positive wheel mass on every contact DOF "
                          "(vehicle.wheel_mass > 0)")
+    Cww = np.ascontiguousarray(veh.C[np.ix_(w, w)])
+    decoupled = not np.any(Mww - np.diag(np.diag(Mww))) and not np.any(Cww - np.diag(np.diag(Cww)))
     Q, Qd, Qdd = _loop(system.newmark, float(system.speed), br.M, br.C, br.K, np.linalg.inv(br.M),
-                       np.linalg.inv(Mww), np.ascontiguousarray(veh.C[np.ix_(w, w)]),
-                       system.static_loads, br.B, geo.elem, geo.N, geo.r, np.zeros(br.n_q))
+                       np.linalg.inv(Mww), Cww, system.static_loads, br.B, geo.elem, geo.N, geo.r,
+                       np.zeros(br.n_q), decoupled)
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
