@@ -56,6 +56,7 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
     matmul_into(Mbinv, Kb, MbinvK)
     WT, W1T, W2T = np.empty((n_w, n_q)), np.empty((n_w, n_q)), np.empty((n_w, n_q))
     X1, X2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
+    Y1, Y2 = np.empty((n_w, n_q)), np.empty((n_w, n_q))
     G = np.empty((n_w, n_w))
     Ga = np.empty((n_w, n_w))
     WGa = np.empty((n_q, n_w))
@@ -80,13 +81,9 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
                 WT[c, j] = W[j, m]
                 W1T[c, j] = W1[j, m]
                 W2T[c, j] = W2[j, m]
-        # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1 of the selected wheels
-        for c in range(n):
-            for i in range(n_q):
-                s = 0.0
-                for j in range(n_q):
-                    s += WT[c, j] * Mbinv[j, i]
-                X1[c, i] = s
+        # contact mass Ga = (Mww^-1 + W^T Mb^-1 W)^-1 of the selected wheels (the products with
+        # W^T on the left skip its zeros: a full FE bridge has four non-zero entries per wheel)
+        matmul_into(WT[:n], Mbinv, X1[:n])
         for c in range(n):
             for d in range(n):
                 s = Mwwinv[sel[c], sel[d]]
@@ -103,6 +100,8 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
                 WGa[i, d] = s
         # C = Cb + W Ga (Mww^-1 Cww W^T + 2 v W'^T - W^T Mb^-1 Cb)
         # K = Kb + W Ga (v Mww^-1 Cww W'^T + v^2 W''^T - W^T Mb^-1 Kb)
+        matmul_into(WT[:n], MbinvC, Y1[:n])
+        matmul_into(WT[:n], MbinvK, Y2[:n])
         for c in range(n):
             for j in range(n_q):
                 x1 = 0.0
@@ -111,22 +110,18 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
                     g = Dw[sel[c], sel[d]]
                     x1 += g * WT[d, j]
                     x2 += g * W1T[d, j]
-                y1 = 0.0
-                y2 = 0.0
-                for i in range(n_q):
-                    y1 += WT[c, i] * MbinvC[i, j]
-                    y2 += WT[c, i] * MbinvK[i, j]
-                X1[c, j] = x1 + 2 * v * W1T[c, j] - y1
-                X2[c, j] = v * x2 + vv * W2T[c, j] - y2
+                X1[c, j] = x1 + 2 * v * W1T[c, j] - Y1[c, j]
+                X2[c, j] = v * x2 + vv * W2T[c, j] - Y2[c, j]
         for i in range(n_q):
             for j in range(n_q):
-                sc = Cb[i, j]
-                sk = Kb[i, j]
-                for c in range(n):
-                    sc += WGa[i, c] * X1[c, j]
-                    sk += WGa[i, c] * X2[c, j]
-                C[i, j] = sc
-                K[i, j] = sk
+                C[i, j] = Cb[i, j]
+                K[i, j] = Kb[i, j]
+            for c in range(n):
+                g = WGa[i, c]
+                if g != 0.0:          # the rows of the DOFs under no wheel (a full FE bridge)
+                    for j in range(n_q):
+                        C[i, j] += g * X1[c, j]
+                        K[i, j] += g * X2[c, j]
         # F = W P - W Ga (W^T Mb^-1 W P + v Mww^-1 Cww r' + v^2 r'')
         matvec_into(W, P, Fs)
         matvec_into(Mbinv, Fs, f1)
