@@ -165,6 +165,18 @@ def fill_spring_rows(B, elem, N, k, W, W1):
             W1[j, i] = s1
 
 
+@njit(cache=True, inline="always")
+def wheels_on_bridge(elem, k, out):
+    """The wheels on the bridge at time step ``k`` of the table ``elem`` into ``out``; returns how
+    many (the others' rows ``W`` are zero: they do not couple vehicle and bridge)."""
+    n = 0
+    for m in range(elem.shape[1]):
+        if elem[k, m] >= 0:
+            out[n] = m
+            n += 1
+    return n
+
+
 @njit(cache=True, fastmath=LOOP_MATH)
 def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, a, u_out, v_out, a_out):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile at

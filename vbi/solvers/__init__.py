@@ -81,6 +81,11 @@ def contact_tolerance(system) -> float:
     return 1e-9 * float(np.max(np.abs(system.static_loads)))
 
 
+def is_diagonal(A: np.ndarray) -> bool:
+    """Whether a square matrix has no off-diagonal entries."""
+    return not np.any(A - np.diag(np.diag(A)))
+
+
 def check_converged(system, fail: int) -> None:
     """Raise if a time loop reports a step whose contact forces did not converge."""
     if fail >= 0:

@@ -46,7 +46,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, spring_force, wheel_state
+from ..contact import (
+    compression,
+    fill_rows,
+    fill_spring_rows,
+    interface_forces,
+    spring_force,
+    wheel_state,
+    wheels_on_bridge,
+)
 from ..newmark import (
     LOOP_MATH,
     advance_into,
@@ -169,11 +177,8 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
         acc = acs[k]
         fill_rows(B, elem[k], N[k], W, W1, W2)
         # only the wheels on the bridge couple it to the vehicle (the others' W columns are zero)
-        n_on = 0
+        n_on = wheels_on_bridge(elem, k, on)
         for m in range(n_w):
-            if elem[k, m] >= 0:
-                on[n_on] = m
-                n_on += 1
             g1[m] = vv * r[k, m, 2] + acc * r[k, m, 1]
             g2[m] = v * r[k, m, 1]
             r0[m] = r[k, m, 0]

@@ -15,15 +15,15 @@ order in the frequency ratio: the primary-suspension *stiffness* terms (stiffnes
 the upper-vehicle response are dropped.  A wheel off the bridge is a zero column of ``W``: when
 the wheels' mass and damping matrices are diagonal it drops out of ``Ga`` and of every term, so
 each step forms them for the wheels on the bridge only (a train's cars off it add nothing to
-the bridge's step).  The vehicle is then driven by the bridge motion under
-its wheels.  EMBS is an approximation: its error against ``coupled`` is reported in the README.
+the bridge's step).  The vehicle is then driven by the bridge motion under its wheels.  EMBS is
+an approximation: its error against ``coupled`` is reported in the README.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from ..contact import fill_rows
+from ..contact import fill_rows, wheels_on_bridge
 from ..newmark import (
     LOOP_MATH,
     lu_solve_into,
@@ -34,7 +34,7 @@ from ..newmark import (
     varying_work,
 )
 from ..validate import ConfigError
-from . import Histories, moving_load, rigid_only
+from . import Histories, is_diagonal, moving_load, rigid_only
 from .moving_load import driven_vehicle
 
 
@@ -64,17 +64,13 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
     K = np.empty((n_q, n_q))
     Fs, f1, F = np.empty(n_q), np.empty(n_q), np.empty(n_q)
     f2 = np.empty(n_w)
-    sel = np.empty(n_w, np.int64)
+    sel = np.arange(n_w)
     work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
         # the wheels that enter the contact mass: those on the bridge (all of them when coupled)
-        n = 0
-        for m in range(n_w):
-            if elem[k, m] >= 0 or not decoupled:
-                sel[n] = m
-                n += 1
+        n = wheels_on_bridge(elem, k, sel) if decoupled else n_w
         for c in range(n):
             m = sel[c]
             for j in range(n_q):
@@ -156,7 +152,7 @@ def solve(system) -> Histories:
         raise ValueError("solver.name = 'embs' needs a positive wheel mass on every contact DOF "
                          "(vehicle.wheel_mass > 0)")
     Cww = np.ascontiguousarray(veh.C[np.ix_(w, w)])
-    decoupled = not np.any(Mww - np.diag(np.diag(Mww))) and not np.any(Cww - np.diag(np.diag(Cww)))
+    decoupled = is_diagonal(Mww) and is_diagonal(Cww)
     Q, Qd, Qdd = _loop(system.newmark, float(system.speed), br.M, br.C, br.K, np.linalg.inv(br.M),
                        np.linalg.inv(Mww), Cww, system.static_loads, br.B, geo.elem, geo.N, geo.r,
                        np.zeros(br.n_q), decoupled)

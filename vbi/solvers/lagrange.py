@@ -44,9 +44,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state
+from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state, wheels_on_bridge
 from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
-from . import Histories, check_converged, contact_tolerance
+from . import Histories, check_converged, contact_tolerance, is_diagonal
 
 
 # the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
@@ -135,17 +135,6 @@ def _bridge_columns(Kbinv, diag, W, sel, n_s, Y):
                 for j in range(n_q):
                     s += Kbinv[i, j] * W[j, m]
                 Y[i, m] = s
-
-
-@njit(cache=True, inline="always")
-def _on_bridge(elem, k, sel):
-    """The wheels on the bridge at step ``k`` into ``sel``; returns how many."""
-    n = 0
-    for m in range(elem.shape[1]):
-        if elem[k, m] >= 0:
-            sel[n] = m
-            n += 1
-    return n
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
@@ -279,7 +268,7 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, wdofs, fv, Mb
         else:
             effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
             matvec_into(Kbinv, Fb, qt)
-        n_on = _on_bridge(elem, k + 1, on)
+        n_on = wheels_on_bridge(elem, k + 1, on)
         _bridge_columns(Kbinv, diag, W, on, n_on, Y)
         for i in range(n_q):
             pq[i] = a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]   # q'(t+dt) = a1 q - pq
@@ -334,7 +323,7 @@ def solve(system) -> Histories:
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
-    diag = bool(br.modal and _is_diagonal(br.C))
+    diag = bool(br.modal and is_diagonal(br.C))   # a modal C may be full: imported damping on the modes
     W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
     if veh.contact.rigid:
         lam0 = fv[w] - (Mv[w] @ acc0 + Cv[w] @ v0 + Kv[w] @ u0)
@@ -357,12 +346,6 @@ def solve(system) -> Histories:
         back = np.argsort(order)
         U, Udd = U[:, back], Udd[:, back]
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
-
-
-def _is_diagonal(A: np.ndarray) -> bool:
-    """Whether a square matrix has no off-diagonal entries (a modal C may be full: an imported damping
-    matrix projected on the modes)."""
-    return not np.any(A - np.diag(np.diag(A)))
 
 
 def _cars(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
