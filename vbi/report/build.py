@@ -599,7 +599,7 @@ def _grid_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: list
             v = ds[f].values.astype(float)
             res = resonance_speeds(base, (float(v.min()), float(v.max())))
         caption = f"Peak responses against {f}" + (" (dotted: resonance speeds v = f1·D/i)" if res else "")
-        if len({tuple(ds[g].values[i] for g in others) for i in range(ds.sizes["sample"])}) > fg.MAX_LINES:
+        if len(set(fg.combinations(ds, others))) > fg.MAX_LINES:
             caption += f"; the largest, the median and the range over {', '.join(others)}"
         rep.figure(fg.response_vs_factor(ds, f, outputs, others, res), f"response_vs_{f}", caption)
     if ds.sizes["sample"] > MAX_TABLE_ROWS:

@@ -150,6 +150,11 @@ def scatter(ds: xr.Dataset, output: str, factors: list[str]) -> Figure:
 MAX_LINES = 12   # more combinations of the other factors than this: their range, not one line each
 
 
+def combinations(ds: xr.Dataset, others: list[str]) -> list[tuple]:
+    """The values of the factors ``others`` of each sample (one tuple per sample)."""
+    return [tuple(ds[o].values[i] for o in others) for i in range(ds.sizes["sample"])]
+
+
 @styled
 def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: list[str],
                        resonances: list[tuple[str, float]] | None = None) -> Figure:
@@ -157,7 +162,7 @@ def response_vs_factor(ds: xr.Dataset, factor: str, outputs: list[str], others: 
     than :data:`MAX_LINES` of them: the largest, the median and the range over them)."""
     fig, axes = new_figure(len(outputs), ncols=2, height=2.4)
     xs, _ = display(ds[factor].attrs.get("units", "1"))
-    keys = [tuple(ds[o].values[i] for o in others) for i in range(ds.sizes["sample"])]
+    keys = combinations(ds, others)
     groups = sorted(set(keys), key=str)
     numeric = ds[factor].values.dtype.kind in "fi"
     for ax, out in zip(axes, outputs):
