@@ -5,7 +5,7 @@ import pytest
 import xarray as xr
 
 import vbi
-from vbi import ConfigError
+from vbi import ConfigError, results
 from vbi.cli import run as run_entry
 
 BAD = [
@@ -71,6 +71,36 @@ def test_dataset_contract(run):
     assert "rail_car_10dof" in ds.attrs["config"]
     # EN cut-off filtering removes only high modes: filtered peak <= unfiltered
     assert float(ds.peak_midspan_acceleration) <= float(ds.peak_midspan_acceleration_unfiltered)
+
+
+@pytest.mark.parametrize("overrides", [
+    ["vehicle=rail_car_10dof", "speed_kmh=200"],
+    ["vehicle=train", "vehicle.n_cars=3", "solver=coupled"],
+    ["bridge=twin_track_30m_3d", "solver=asymptotic"],
+])
+def test_run_dataset_equals_xarray_constructor(overrides, monkeypatch):
+    # the run's dataset is assembled directly from its aligned variables; xarray's own
+    # constructor must give the identical dataset: values, attrs, coordinates and indexes
+    ds = vbi.simulate(vbi.compose(overrides))
+    monkeypatch.setattr(results, "dataset", lambda data, coords, attrs: xr.Dataset(data, coords, attrs))
+    ref = vbi.simulate(vbi.compose(overrides))
+    xr.testing.assert_identical(ds, ref)
+    assert list(ds.xindexes) == list(ref.xindexes) and dict(ds.sizes) == dict(ref.sizes)
+    assert list(ds.variables) == list(ref.variables)
+    last = ds.sizes["wheel"] - 1
+    assert float(ds.contact_force.sel(wheel=last).isel(time=-1)) == float(ref.contact_force[-1, last])
+
+
+def test_run_dataset_falls_back_on_misaligned_variables():
+    data = {"a": xr.Variable("time", np.arange(3.0)), "b": xr.Variable("time", np.arange(4.0))}
+    with pytest.raises(ValueError, match="conflicting sizes"):
+        results.dataset(data, {}, {})
+    # datasets of one run do not share their coordinate objects, though indexes are reused
+    coords = {"wheel": xr.Variable("wheel", np.arange(2), attrs={"units": "1"})}
+    one = results.dataset({"x": xr.Variable("wheel", [1.0, 2.0])}, coords, {})
+    two = results.dataset({"x": xr.Variable("wheel", [3.0, 4.0])}, coords, {})
+    one.wheel.attrs["units"] = "changed"
+    assert two.wheel.attrs["units"] == "1" and float(two.x.sel(wheel=1)) == 4.0
 
 
 def test_vbi_run_writes_result_nc(cli, tmp_path):

@@ -394,8 +394,6 @@ def across_deck_coords(br) -> dict[str, xr.Variable]:
 
 def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Dataset:
     """Build the result dataset of one run."""
-    import xarray as xr
-
     br, veh = system.bridge, system.vehicle
     arrays = result_arrays(system, h)
     data = {}
@@ -413,8 +411,7 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Da
         "mode": _var("mode", np.arange(1, min(6, br.freqs.size) + 1), "1", "bridge mode number"),
         **across_deck_coords(br),
     }
-    ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update({
+    return dataset(data, coords, {
         "title": "vbi vehicle-bridge interaction run",
         "sign_convention": SIGN_CONVENTION,
         "vehicle": veh.name,
@@ -436,4 +433,48 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Da
         **br.info,
         **(attrs or {}),
     })
-    return ds
+
+
+def dataset(data: dict[str, xr.Variable], coords: dict[str, xr.Variable], attrs: dict) -> xr.Dataset:
+    """The dataset of ``data`` variables on ``coords`` (a coordinate named after its dimension
+    is indexed), as ``xr.Dataset(data, coords=coords, attrs=attrs)`` builds it.
+
+    The variables of a run are aligned by construction, and xarray's constructor spends 70 % of
+    a run's dataset (1.5 ms of 2.1) aligning and merging them; here their sizes are checked and
+    the dataset is put together directly.  Falls back to the constructor if the sizes disagree
+    or xarray no longer offers the direct path; tests assert both give identical datasets.
+    """
+    import xarray as xr
+
+    direct = getattr(xr.Dataset, "_construct_direct", None)
+    sizes: dict[str, int] = {}
+    for v in (*data.values(), *coords.values()):
+        for dim, n in zip(v.dims, v.shape):
+            if sizes.setdefault(dim, n) != n:
+                direct = None
+    if direct is None or set(data) & set(coords):
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+    variables, indexes = dict(data), {}
+    for name, v in coords.items():
+        if v.dims == (name,):
+            indexes[name] = _index(name, v)
+            v = indexes[name].create_variables({name: v})[name]
+        variables[name] = v
+    return direct(variables, set(coords), sizes, dict(attrs), indexes)
+
+
+_INDEXES: dict[tuple, object] = {}
+
+
+def _index(name: str, v: xr.Variable):
+    """The pandas index of a dimension coordinate; the small integer and name coordinates
+    (wheel, car, dof, ...) repeat from run to run and are built once (an index is immutable)."""
+    from xarray.indexes import PandasIndex
+
+    if v.size > 64:                      # time: new with every run
+        return PandasIndex.from_variables({name: v}, options={})
+    key = (name, v.dtype.str, v.values.tobytes())
+    index = _INDEXES.get(key)
+    if index is None:
+        index = _INDEXES[key] = PandasIndex.from_variables({name: v}, options={})
+    return index
