@@ -21,6 +21,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from ..newmark import LOOP_MATH
 from ..registry import Registry
 from ..validate import ConfigError, Node, check_number
 
@@ -93,7 +94,7 @@ class Profile(ABC):
         over ``[x_min, x_max]`` [m] (a measured file too short, a feature off the path)."""
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=LOOP_MATH)
 def _quintic(x, r_grid, dr_grid, ddr_grid, period, out):
     """The quintic Hermite interpolant of (r, r', r'') on a periodic grid at ``x``, into ``out``
     (n, 3); see :meth:`GridProfile.evaluate`."""
@@ -113,23 +114,18 @@ def _quintic(x, r_grid, dr_grid, ddr_grid, period, out):
         j = i + 1
         if j == m:
             j = 0
-        t2 = t * t
-        t3 = t2 * t
-        t4 = t3 * t
-        t5 = t4 * t
-        y0, y1 = r_grid[i], r_grid[j]
+        # the interpolant in the cell coordinate t: y0 + d0 t + c0 t^2 / 2 + a3 t^3 + a4 t^4 + a5 t^5
+        # (Horner's rule: a third of the operations of the Hermite basis written out)
+        y0 = r_grid[i]
+        dy = r_grid[j] - y0
         d0, d1 = h * dr_grid[i], h * dr_grid[j]          # derivatives in the cell coordinate t
         c0, c1 = h * h * ddr_grid[i], h * h * ddr_grid[j]
-        dy = y1 - y0
-        out[k, 0] = (y0 + d0 * (t - 6 * t3 + 8 * t4 - 3 * t5) + c0 * (0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5)
-                     + dy * (10 * t3 - 15 * t4 + 6 * t5) + d1 * (-4 * t3 + 7 * t4 - 3 * t5)
-                     + c1 * (0.5 * t3 - t4 + 0.5 * t5))
-        out[k, 1] = (d0 * (1 - 18 * t2 + 32 * t3 - 15 * t4) + c0 * (t - 4.5 * t2 + 6 * t3 - 2.5 * t4)
-                     + dy * (30 * t2 - 60 * t3 + 30 * t4) + d1 * (-12 * t2 + 28 * t3 - 15 * t4)
-                     + c1 * (1.5 * t2 - 4 * t3 + 2.5 * t4)) / h
-        out[k, 2] = (d0 * (-36 * t + 96 * t2 - 60 * t3) + c0 * (1 - 9 * t + 18 * t2 - 10 * t3)
-                     + dy * (60 * t - 180 * t2 + 120 * t3) + d1 * (-24 * t + 84 * t2 - 60 * t3)
-                     + c1 * (3 * t - 12 * t2 + 10 * t3)) / (h * h)
+        a3 = 10.0 * dy - 6.0 * d0 - 4.0 * d1 - 1.5 * c0 + 0.5 * c1
+        a4 = -15.0 * dy + 8.0 * d0 + 7.0 * d1 + 1.5 * c0 - c1
+        a5 = 6.0 * dy - 3.0 * d0 - 3.0 * d1 - 0.5 * c0 + 0.5 * c1
+        out[k, 0] = ((((a5 * t + a4) * t + a3) * t + 0.5 * c0) * t + d0) * t + y0
+        out[k, 1] = (((((5.0 * a5) * t + 4.0 * a4) * t + 3.0 * a3) * t + c0) * t + d0) / h
+        out[k, 2] = ((((20.0 * a5) * t + 12.0 * a4) * t + 6.0 * a3) * t + c0) / (h * h)
 
 
 @dataclass(frozen=True, eq=False)
