@@ -77,9 +77,12 @@ def _cholesky_solve(A, b, x, n):
 
 
 @njit(cache=True, inline="always")
-def _block_prediction(a, M, C, Kinv, f, u, v, acc, h, c, F, out, blocks):
-    """``out = Kinv (f + M h + C c)`` (the history part of P_eff, as effective_rhs_into) for
-    block-diagonal ``M, C, Kinv`` with diagonal blocks ``[blocks[g], blocks[g + 1])``."""
+def _block_prediction(a, KM, KC, kf, u, v, acc, h, c, out, blocks):
+    """``out = Kinv (f + M h + C c)`` (the prediction from the history part of P_eff, as
+    effective_rhs_into and a product with Kinv) as ``kf + KM h + KC c``, with the constant
+    ``KM = Kinv M``, ``KC = Kinv C`` and ``kf = Kinv f`` formed once (two thirds of the products
+    of a step's prediction), for block-diagonal matrices with diagonal blocks
+    ``[blocks[g], blocks[g + 1])``."""
     for j in range(u.size):
         h[j] = a[0] * u[j] + a[2] * v[j] + a[3] * acc[j]
         c[j] = a[1] * u[j] + a[4] * v[j] + a[5] * acc[j]
@@ -88,14 +91,9 @@ def _block_prediction(a, M, C, Kinv, f, u, v, acc, h, c, F, out, blocks):
         # test on each access), and vectorises the sums as it does the dense ones
         lo, hi = np.uint64(blocks[g]), np.uint64(blocks[g + 1])
         for i in range(lo, hi):
-            s = f[i]
+            s = kf[i]
             for j in range(lo, hi):
-                s += M[i, j] * h[j] + C[i, j] * c[j]
-            F[i] = s
-        for i in range(lo, hi):
-            s = 0.0
-            for j in range(lo, hi):
-                s += Kinv[i, j] * F[j]
+                s += KM[i, j] * h[j] + KC[i, j] * c[j]
             out[i] = s
 
 
@@ -138,7 +136,7 @@ def _bridge_columns(Kbinv, diag, W, sel, n_s, Y):
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
+def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
           elem, N, r, u0, v0, acc0, q0, qdd0, lam0):
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
@@ -158,7 +156,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, blocks, groups, wdof
     A = np.empty((n_w, n_w))
     rhs = np.empty(n_w)
     lam = np.empty(n_w)
-    hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    hv, cv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v)
     hb, cb, Fb, qt = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
     uw, vw, aw = np.empty(n_w), np.empty(n_w), np.empty(n_w)
     sel = np.empty(n_w, np.int64)
@@ -166,7 +164,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, blocks, groups, wdof
     n_g = groups.size - 1
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
-        _block_prediction(a, Mv, Cv, Kvinv, fv, U[k], Ud[k], Udd[k], hv, cv, Fv, uvt, blocks)
+        _block_prediction(a, KM, KC, kf, U[k], Ud[k], Udd[k], hv, cv, uvt, blocks)
         # the bridge's prediction (written out in both loops: as an inlined helper taking the
         # histories the step measured 12-22 % slower)
         if diag:
@@ -233,12 +231,12 @@ def _loop(a, vs, acs, Mv, Cv, Kv, Kvinv, KvinvS, Av, Avinv, blocks, groups, wdof
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, B, elem, N, r,
+def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, Kbinv, B, elem, N, r,
                  u0, v0, acc0, q0, qdd0, f0, kc, pc, cc, tol, diag):
     """The time loop with contact springs (module docstring); returns the histories and the first
     step whose contact forces did not converge (-1: none)."""
     n_t, n_w = elem.shape
-    n_v = Mv.shape[0]
+    n_v = KM.shape[0]
     n_q = Mb.shape[0]
     U, Ud, Udd = start_histories(n_t, u0, v0, acc0)
     Q, Qd, Qdd = start_histories(n_t, q0, q0, qdd0)
@@ -253,13 +251,13 @@ def _loop_spring(a, vs, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, wdofs, fv, Mb
     A = np.empty((n_w, n_w))
     Ad = np.empty((n_w, n_w))
     d0, dd0, f = np.empty(n_w), np.empty(n_w), np.empty(n_w)
-    hv, cv, Fv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    hv, cv, uvt = np.empty(n_v), np.empty(n_v), np.empty(n_v)
     hb, cb, Fb, qt, pq = np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q), np.empty(n_q)
     fail = -1
     on = np.empty(n_w, np.int64)
     for k in range(n_t - 1):
         v = vs[k + 1]
-        _block_prediction(a, Mv, Cv, Kvinv, fv, U[k], Ud[k], Udd[k], hv, cv, Fv, uvt, blocks)
+        _block_prediction(a, KM, KC, kf, U[k], Ud[k], Udd[k], hv, cv, uvt, blocks)
         fill_spring_rows(B, elem, N, k + 1, W, W1)
         if diag:
             for i in range(n_q):
@@ -321,6 +319,7 @@ def solve(system) -> Histories:
     w = np.argsort(order)[np.asarray(veh.contact_dofs, dtype=np.int64)]
     Kvinv = np.linalg.inv(effective_matrix(a, Mv, Cv, Kv))
     KvinvS = np.ascontiguousarray(Kvinv[:, w])
+    KM, KC, kf = Kvinv @ Mv, Kvinv @ Cv, Kvinv @ fv
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
     diag = bool(br.modal and is_diagonal(br.C))   # a modal C may be full: imported damping on the modes
@@ -330,7 +329,7 @@ def solve(system) -> Histories:
         Avinv = np.zeros_like(Av)
         for lo, hi in zip(groups[:-1], groups[1:]):
             Avinv[lo:hi, lo:hi] = np.linalg.inv(Av[lo:hi, lo:hi])
-        Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, Kvinv, KvinvS, Av,
+        Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av,
                                          Avinv, blocks, groups, w, fv, br.M, br.C, Kbinv, diag, br.B, geo.elem,
                                          geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q),
                                          np.linalg.solve(br.M, W0 @ lam0), lam0)
@@ -338,7 +337,7 @@ def solve(system) -> Histories:
         k, p, c = veh.contact.parameters(system.static_loads)
         f0 = system.spring_forces0
         Q, Qdd, U, Udd, LAM, GAP, fail = _loop_spring(
-            a, system.speeds, Mv, Cv, Kvinv, KvinvS, Av, blocks, groups, w, fv, br.M, br.C, Kbinv, br.B, geo.elem,
+            a, system.speeds, KM, KC, kf, KvinvS, Av, blocks, groups, w, br.M, br.C, Kbinv, br.B, geo.elem,
             geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q), np.linalg.solve(br.M, W0 @ f0), f0, k, p, c,
             contact_tolerance(system), diag)
         check_converged(system, fail)
