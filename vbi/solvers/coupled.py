@@ -60,7 +60,6 @@ from ..newmark import (
     advance_into,
     effective_matrix,
     effective_rhs_into,
-    effective_system_into,
     lu_solve_into,
     start_histories,
     varying_row_into,
@@ -79,23 +78,55 @@ def _put(D, X):
 
 
 @njit(cache=True, inline="always")
-def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, coupled_row, work, blocks):
+def _upper_blocks_system_into(a, M, C, K, F, U, V, A, k, n_u, ub, h, c, x, Keff):
+    """:func:`vbi.newmark.effective_system_into` with ``skip = n_u`` for an upper-vehicle block
+    that is block-diagonal with the blocks ``ub``: its rows' loads sum over their car's block
+    and the bridge columns only (a train's upper DOFs are coupled only through the bridge)."""
+    n = F.size
+    for j in range(n):
+        h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
+        c[j] = a[1] * U[k - 1, j] + a[4] * V[k - 1, j] + a[5] * A[k - 1, j]
+    for g in range(ub.size - 1):
+        # unsigned bounds: no wraparound test on each access (see vbi.solvers.lagrange)
+        lo, hi = np.uint64(ub[g]), np.uint64(ub[g + 1])
+        for i in range(lo, hi):
+            s = F[i]
+            for j in range(lo, hi):
+                s += M[i, j] * h[j] + C[i, j] * c[j]
+            for j in range(np.uint64(n_u), np.uint64(n)):
+                s += M[i, j] * h[j] + C[i, j] * c[j]
+                Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
+            x[i, 0] = s
+    for i in range(n_u, n):
+        s = F[i]
+        for j in range(n):
+            s += M[i, j] * h[j] + C[i, j] * c[j]
+            Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
+        x[i, 0] = s
+
+
+@njit(cache=True, inline="always")
+def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, work, blocks):
     """The Newmark step to row ``k >= 1`` of the coupled histories, as
     :func:`vbi.newmark.varying_row_into`, with the system solved by block elimination: its
     upper-vehicle block ``Auu = a0 Muu + a1 Cuu + Kuu`` is constant (``Auu_inv`` its inverse), so
     only the bridge's Schur complement ``S = Abb - Abu Auu^-1 Aub`` is factorised each step
-    (n_q unknowns, not n_u + n_q)."""
+    (n_q unknowns, not n_u + n_q).  ``ub``: the boundaries of the diagonal blocks of the upper
+    DOFs (a train's cars), which ``Auu`` and its inverse are made of."""
     Keff, h, c, x = work
     y, Y, S, sb = blocks
     n_q = F.size - n_u
-    effective_system_into(a, M, C, K, F, Z, Zd, Zdd, k, n_u, h, c, x, Keff)   # all but Auu
-    # Y = Auu^-1 Aub, y = Auu^-1 b_u (a train's Auu^-1 is block-diagonal: its zeros are skipped, and
-    # so are the rows of Aub that are zero: upper DOFs with no wheel on the bridge)
+    _upper_blocks_system_into(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, h, c, x, Keff)   # all but Auu
+    # Y = Auu^-1 Aub, y = Auu^-1 b_u over each car's block of Auu^-1 (its zeros are skipped, and so
+    # are the rows of Aub that are zero: upper DOFs with no wheel on the bridge)
+    car = 0
     for i in range(n_u):
+        if i >= ub[car + 1]:
+            car += 1
         for j in range(n_q):
             Y[i, j] = 0.0
         t = 0.0
-        for l in range(n_u):
+        for l in range(np.uint64(ub[car]), np.uint64(ub[car + 1])):
             g = Auu_inv[i, l]
             if g != 0.0:
                 if coupled_row[l]:
@@ -127,8 +158,9 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, coupled_row, work, b
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
-    """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous."""
+def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
+    """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous;
+    ``ub``: the boundaries of the diagonal blocks of ``uu`` (:func:`_diagonal_blocks`)."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
     Muu, Muw, Mwu, Mww, Mw = Mv
@@ -256,7 +288,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z
         if k == 0:
             varying_row_into(a, M, C, K, F, Z, Zd, Zdd, k, work)
         else:
-            _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, Auu_inv, coupled_row, work, blocks)
+            _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, work, blocks)
         # the wheels follow the bridge and the profile; their equations give the contact force
         for j in range(n_q):
             q[j] = Z[k, n_u + j]
@@ -424,6 +456,18 @@ def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:
     return tuple(np.ascontiguousarray(A[p], dtype=float) for p in parts)
 
 
+def _diagonal_blocks(*A: np.ndarray) -> np.ndarray:
+    """The boundaries ``[0, ..., n]`` of the contiguous diagonal blocks that the non-zeros of the
+    square matrices ``A`` form: a train's cars (each car's upper DOFs are contiguous); one block
+    when the matrices couple every DOF."""
+    nz = np.any([a != 0 for a in A], axis=0)
+    nz |= nz.T
+    cols = np.arange(nz.shape[0])
+    # the furthest column rows 0..i reach: a block ends at row i when that is i itself
+    reach = np.maximum.accumulate(np.maximum(np.max(np.where(nz, cols, 0), axis=1, initial=0), cols))
+    return np.r_[0, np.flatnonzero(reach == cols) + 1].astype(np.int64)
+
+
 def solve(system) -> Histories:
     """Solve the coupled vehicle–bridge system monolithically."""
     veh, br, geo = system.vehicle, system.bridge, system.geo
@@ -436,7 +480,8 @@ def solve(system) -> Histories:
     Mv, Cv, Kv = _blocks(veh.M, n_u), _blocks(veh.C, n_u), _blocks(veh.K, n_u)
     Auu_inv = np.linalg.inv(effective_matrix(a, Mv[0], Cv[0], Kv[0]))    # constant: inverted once
     Z, Zdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
-                                Auu_inv, br.M, br.C, br.K, br.B, geo.elem, geo.N, geo.r, z0, zd0)
+                                _diagonal_blocks(Mv[0], Cv[0], Kv[0]), Auu_inv, br.M, br.C, br.K, br.B, geo.elem,
+                                geo.N, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
     return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
 
