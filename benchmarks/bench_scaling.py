@@ -78,7 +78,7 @@ def train() -> None:
     four = plain(vbi.compose(["vehicle=train", "vehicle.n_cars=4", "speed_kmh=200"]))
     for method in ("lagrange", "coupled"):
         sol = plain(vbi.compose([f"solver={method}"]))["solver"]
-        ms = [best_ms(lambda cfg=cfg: vbi.simulate({**cfg, "solver": sol}), repeat=3, number=2) for cfg in (one, four)]
+        ms = [best_ms(lambda cfg=cfg: vbi.simulate({**cfg, "solver": sol}), repeat=7, number=3) for cfg in (one, four)]
         steps = [build_system(cfg).t.size for cfg in (one, four)]
         print(f"{method:<9} one car {ms[0]:6.1f} ms ({steps[0]} steps), 4 cars {ms[1]:6.1f} ms ({steps[1]} steps): "
               f"{ms[1] / ms[0]:.1f}x (target <= {TARGET_TRAIN:g}x)")

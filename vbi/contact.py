@@ -178,7 +178,7 @@ def wheels_on_bridge(elem, k, out):
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, a, u_out, v_out, a_out):
+def wheel_state(W, W1, W2, q, qd, qdd, r, elem, k, v, a, u_out, v_out, a_out):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile at
     time step ``k``, written into ``u_out, v_out, a_out`` (n_w,):
 
@@ -186,25 +186,30 @@ def wheel_state(W, W1, W2, q, qd, qdd, r, k, v, a, u_out, v_out, a_out):
         u_w'' = W^T q'' + 2 v W'^T q' + v^2 W''^T q + v^2 r'' + a (W'^T q + r')
 
     ``W, W1, W2`` (n_q, n_w) as from :func:`fill_rows` for step ``k``; ``r`` the (n_t, n_w, 3)
-    irregularity table of :class:`ContactGeometry` (indexed here: a row view per call would cost
-    reference counting in the time loops); ``v``, ``a`` the speed and acceleration at step ``k``.
+    irregularity table of :class:`ContactGeometry` and ``elem`` its element table (indexed here:
+    a row view per call would cost reference counting in the time loops); ``v``, ``a`` the speed
+    and acceleration at step ``k``.  A wheel off the bridge (``elem < 0``, a zero column of ``W``)
+    follows the profile alone: its sums are skipped (a long train has most wheels off the bridge).
     """
     n_q, n_w = W.shape
     for m in range(n_w):
+        on = elem[k, m] >= 0
         w0 = 0.0
         wv = 0.0
         wa = 0.0
-        for j in range(n_q):
-            w0 += W[j, m] * q[j]
-            wv += W[j, m] * qd[j] + v * W1[j, m] * q[j]
-            wa += W[j, m] * qdd[j] + 2 * v * W1[j, m] * qd[j] + v * v * W2[j, m] * q[j]
+        if on:
+            for j in range(n_q):
+                w0 += W[j, m] * q[j]
+                wv += W[j, m] * qd[j] + v * W1[j, m] * q[j]
+                wa += W[j, m] * qdd[j] + 2 * v * W1[j, m] * qd[j] + v * v * W2[j, m] * q[j]
         u_out[m] = w0 + r[k, m, 0]
         v_out[m] = wv + v * r[k, m, 1]
         a_out[m] = wa + v * v * r[k, m, 2]
         if a != 0.0:          # a branch, not a zero term: constant-speed results keep their bits
             s = r[k, m, 1]
-            for j in range(n_q):
-                s += W1[j, m] * q[j]
+            if on:
+                for j in range(n_q):
+                    s += W1[j, m] * q[j]
             a_out[m] += a * s
 
 
@@ -222,7 +227,7 @@ def wheel_kinematics(B, elem, N, r, speeds, accelerations, Q, Qd, Qdd):
     aw = np.empty((n_t, n_w))
     for k in range(n_t):
         fill_rows(B, elem[k], N[k], W, W1, W2)
-        wheel_state(W, W1, W2, Q[k], Qd[k], Qdd[k], r, k, speeds[k], accelerations[k], uw[k], vw[k], aw[k])
+        wheel_state(W, W1, W2, Q[k], Qd[k], Qdd[k], r, elem, k, speeds[k], accelerations[k], uw[k], vw[k], aw[k])
     return uw, vw, aw
 
 

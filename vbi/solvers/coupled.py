@@ -294,7 +294,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
             q[j] = Z[k, n_u + j]
             qd[j] = Zd[k, n_u + j]
             qdd[j] = Zdd[k, n_u + j]
-        wheel_state(W, W1, W2, q, qd, qdd, r, k, v, acc, uw, vw, aw)
+        wheel_state(W, W1, W2, q, qd, qdd, r, elem, k, v, acc, uw, vw, aw)
         for i in range(n_u):
             U[k, i] = Z[k, i]
             Udd[k, i] = Zdd[k, i]

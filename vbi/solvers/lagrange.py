@@ -212,7 +212,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
         u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
         q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
         # project the wheel velocity and acceleration onto the constraint (module docstring)
-        wheel_state(W, W1, W2, q1, qd1, qdd1, r, k + 1, vs[k + 1], acs[k + 1], uw, vw, aw)
+        wheel_state(W, W1, W2, q1, qd1, qdd1, r, elem, k + 1, vs[k + 1], acs[k + 1], uw, vw, aw)
         for m in range(n_w):
             d = wdofs[m]
             ud1[d] = vw[m]
