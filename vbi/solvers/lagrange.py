@@ -355,11 +355,31 @@ def _cars(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     DOF group has no wheel or the groups' wheels are not consecutive."""
     n = vehicle.M.shape[0]
     wdofs = np.asarray(vehicle.contact_dofs, dtype=np.int64)
-    one = (np.arange(n), np.array([0, n], dtype=np.int64), np.array([0, wdofs.size], dtype=np.int64))
     if len(vehicle.bodies) <= 1:        # one car: one group (the search costs 0.06 ms a run)
-        return one
+        return _one_group(n, wdofs.size)
     coupled = (vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0)
     coupled |= coupled.T
+    # the same train is run again and again (a sweep over speed or suspension): the search
+    # depends only on the matrices' pattern and costs 0.2 ms for four cars
+    key = (coupled.tobytes(), n, wdofs.tobytes())
+    found = _CARS.get(key)
+    if found is None:
+        if len(_CARS) >= 64:
+            _CARS.clear()
+        found = _CARS[key] = _car_search(coupled, wdofs)
+    return found
+
+
+_CARS: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _one_group(n: int, n_w: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return np.arange(n), np.array([0, n], dtype=np.int64), np.array([0, n_w], dtype=np.int64)
+
+
+def _car_search(coupled: np.ndarray, wdofs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_cars` from the symmetric coupling pattern of the vehicle's DOFs."""
+    n = coupled.shape[0]
     label = np.full(n, -1)
     for seed in range(n):               # the connected components, by depth-first search
         if label[seed] < 0:
@@ -372,7 +392,7 @@ def _cars(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     g = label[wdofs]
     starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
     if np.unique(g).size != starts.size or np.unique(label).size != starts.size:
-        return one
+        return _one_group(n, wdofs.size)
     members = [np.flatnonzero(label == comp) for comp in g[starts]]
     order = np.concatenate(members)
     blocks = np.r_[0, np.cumsum([m.size for m in members])].astype(np.int64)
