@@ -92,7 +92,7 @@ def test_embs_forms_its_contact_mass_from_the_wheels_on_the_bridge():
     w = s.vehicle.contact_dofs
     args = (s.newmark, float(s.speed), s.bridge.M, s.bridge.C, s.bridge.K, np.linalg.inv(s.bridge.M),
             np.linalg.inv(s.vehicle.M[np.ix_(w, w)]), np.ascontiguousarray(s.vehicle.C[np.ix_(w, w)]),
-            s.static_loads, s.bridge.B, s.geo.elem, s.geo.N, s.geo.r, np.zeros(s.bridge.n_q))
+            s.static_loads, s.bridge.B, s.geo.elem, s.geo.N, s.geo.start, s.geo.r, np.zeros(s.bridge.n_q))
     on_bridge, every_wheel = embs._loop(*args, True), embs._loop(*args, False)
     assert 0.5 < np.mean(s.geo.elem < 0) < 0.95
     for x, y in zip(on_bridge, every_wheel):

@@ -113,21 +113,31 @@ class ContactGeometry:
 
     x: np.ndarray      # (n_t, n_w) wheel positions [m]
     elem: np.ndarray   # (n_t, n_w) element under each wheel, -1 off the bridge
-    N: np.ndarray      # (n_t, n_w, 3, 4) Hermite values and x-derivatives (zero off the bridge)
+    N: np.ndarray      # (n_on, 3, 4) Hermite values and x-derivatives of the wheels on the bridge,
+    #                    step by step: step k's are N[start[k]:start[k + 1]], in wheel order
     r: np.ndarray      # (n_t, n_w, 3) irregularity r, r', r'' under each wheel
+    start: np.ndarray  # (n_t + 1,) see N
+
+    def rows(self, B: np.ndarray, k: int) -> np.ndarray:
+        """``W^b`` (n_q, n_w) at step ``k`` for the bridge's element rows ``B``."""
+        W, W1, W2 = (np.empty((B.shape[2], self.elem.shape[1])) for _ in range(3))
+        fill_rows(B, self.elem[k], self.N, self.start[k], W, W1, W2)
+        return W
 
 
 def geometry(bridge, profile, travel: np.ndarray, start: np.ndarray) -> ContactGeometry:
     """Tabulate wheel positions, shape functions and irregularities on the time grid, for the
     distance travelled at each step [m] and each wheel's start behind the bridge entrance [m]."""
     x = travel[:, None] - start[None, :]
-    elem, N = bridge.contact_tables(x)
-    return ContactGeometry(x, elem, np.ascontiguousarray(N), np.ascontiguousarray(profile.table(x)))
+    elem, first, N = bridge.deck_table(x)
+    return ContactGeometry(x, elem, N, np.ascontiguousarray(profile.table(x)), first)
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def fill_rows(B, elem_k, N_k, W, W1, W2):
-    """Fill the (n_q, n_w) matrices ``W^b, W^b', W^b''`` for one time step."""
+def fill_rows(B, elem_k, N, s, W, W1, W2):
+    """Fill the (n_q, n_w) matrices ``W^b, W^b', W^b''`` for one time step: its elements
+    ``elem_k`` and the Hermite values of its wheels on the bridge from ``N[s]`` on (see
+    :class:`ContactGeometry`)."""
     n_q, n_w = W.shape
     for i in range(n_w):
         e = elem_k[i]
@@ -138,19 +148,23 @@ def fill_rows(B, elem_k, N_k, W, W1, W2):
             if e >= 0:
                 for l in range(4):
                     b = B[e, l, j]
-                    s0 += N_k[i, 0, l] * b
-                    s1 += N_k[i, 1, l] * b
-                    s2 += N_k[i, 2, l] * b
+                    s0 += N[s, 0, l] * b
+                    s1 += N[s, 1, l] * b
+                    s2 += N[s, 2, l] * b
             W[j, i] = s0
             W1[j, i] = s1
             W2[j, i] = s2
+        if e >= 0:
+            s += 1
 
 
 @njit(cache=True, inline="always")
-def fill_spring_rows(B, elem, N, k, W, W1):
-    """:func:`fill_rows` without ``W^b''`` for time step ``k`` of the tables ``elem``, ``N``: the
-    contact-spring loops need only ``W`` and ``W'`` (a third fewer products, inlined)."""
+def fill_spring_rows(B, elem, N, start, k, W, W1):
+    """:func:`fill_rows` without ``W^b''`` for time step ``k`` of the tables ``elem``, ``N``,
+    ``start``: the contact-spring loops need only ``W`` and ``W'`` (a third fewer products,
+    inlined)."""
     n_q, n_w = W.shape
+    s = start[k]
     for i in range(n_w):
         e = elem[k, i]
         for j in range(n_q):
@@ -159,10 +173,12 @@ def fill_spring_rows(B, elem, N, k, W, W1):
             if e >= 0:
                 for l in range(4):
                     b = B[e, l, j]
-                    s0 += N[k, i, 0, l] * b
-                    s1 += N[k, i, 1, l] * b
+                    s0 += N[s, 0, l] * b
+                    s1 += N[s, 1, l] * b
             W[j, i] = s0
             W1[j, i] = s1
+        if e >= 0:
+            s += 1
 
 
 @njit(cache=True, inline="always")
@@ -214,7 +230,7 @@ def wheel_state(W, W1, W2, q, qd, qdd, r, elem, k, v, a, u_out, v_out, a_out):
 
 
 @njit(cache=True)
-def wheel_kinematics(B, elem, N, r, speeds, accelerations, Q, Qd, Qdd):
+def wheel_kinematics(B, elem, N, start, r, speeds, accelerations, Q, Qd, Qdd):
     """Displacement, velocity and acceleration of wheels rigidly following the bridge + profile
     (``speeds``, ``accelerations``: the vehicle's at every step)."""
     n_t, n_w = elem.shape
@@ -226,7 +242,7 @@ def wheel_kinematics(B, elem, N, r, speeds, accelerations, Q, Qd, Qdd):
     vw = np.empty((n_t, n_w))
     aw = np.empty((n_t, n_w))
     for k in range(n_t):
-        fill_rows(B, elem[k], N[k], W, W1, W2)
+        fill_rows(B, elem[k], N, start[k], W, W1, W2)
         wheel_state(W, W1, W2, Q[k], Qd[k], Qdd[k], r, elem, k, speeds[k], accelerations[k], uw[k], vw[k], aw[k])
     return uw, vw, aw
 

@@ -191,7 +191,7 @@ class _Derived:
 
     @cached_property
     def u_static(self) -> np.ndarray:
-        return self.br.static_deflection(self.geo.elem, self.geo.N, self.s.static_loads)
+        return self.br.static_deflection(self.geo.elem, self.geo.N, self.s.static_loads, self.geo.start)
 
     @cached_property
     def peak_static(self) -> float:

@@ -160,14 +160,29 @@ class BridgeModel:
                     elem.reshape(-1), N.reshape(-1, 3, 4))
         return elem, N
 
-    def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray) -> np.ndarray:
-        """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` with Hermite
-        values ``N`` (as from :meth:`contact_tables`), shape (..., n_w)."""
+    def deck_table(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`contact_tables` for the wheel positions ``x`` (n_t, n_w) of a run, with the
+        Hermite values of the positions on the bridge only: ``elem`` (n_t, n_w), and the values
+        of step ``k``'s wheels on the bridge, in wheel order, are ``N[start[k]:start[k + 1]]``
+        (n_on, 3, 4).  A run's wheels are off the bridge for most of its steps (a long train's
+        most of its wheels), and the dense table (96 bytes per wheel and step) was its largest
+        array."""
+        return _deck_slots(np.ascontiguousarray(x, dtype=float), np.asarray(self.beam.node_x, dtype=float))
+
+    def static_deflection(self, elem: np.ndarray, N: np.ndarray, loads: np.ndarray,
+                          start: np.ndarray | None = None) -> np.ndarray:
+        """Static deflection at ``x_out`` (full FE) for loads on elements ``elem`` (..., n_w) with
+        Hermite values ``N``: as from :meth:`contact_tables` (``start`` None), or from
+        :meth:`deck_table` for a run's (n_t, n_w) positions."""
         il = np.ascontiguousarray(element_rows(self.beam, self.influence))       # (n_el, 4)
         n_w = elem.shape[-1]
+        elem2 = np.ascontiguousarray(elem).reshape(-1, n_w)
+        if start is None:             # the dense values: keep those on the bridge
+            on = elem2 >= 0
+            start = np.r_[0, np.cumsum(np.count_nonzero(on, axis=1))].astype(np.int64)
+            N = np.asarray(N).reshape(-1, n_w, 3, 4)[on]
         loads = np.broadcast_to(np.asarray(loads, dtype=float), elem.shape).reshape(-1, n_w)
-        out = _static_deflection(np.ascontiguousarray(elem).reshape(-1, n_w),
-                                 np.ascontiguousarray(N).reshape(-1, n_w, 3, 4), il, np.ascontiguousarray(loads))
+        out = _static_deflection(elem2, start, np.ascontiguousarray(N, dtype=float), il, np.ascontiguousarray(loads))
         return out.reshape(elem.shape[:-1])
 
 
@@ -207,17 +222,49 @@ def deck_tables(x: np.ndarray, node_x: np.ndarray, elem: np.ndarray, N: np.ndarr
 
 
 @njit(cache=True)
-def _static_deflection(elem, N, il, loads):
-    n, n_w = elem.shape
-    out = np.zeros(n)
-    for k in range(n):
+def _deck_slots(x, node_x):
+    """:meth:`BridgeModel.deck_table` of positions ``x`` (n_t, n_w) on the deck line ``node_x``."""
+    n_t, n_w = x.shape
+    n_el = node_x.size - 1
+    elem = np.empty((n_t, n_w), np.int64)
+    start = np.empty(n_t + 1, np.int64)
+    n = 0
+    for k in range(n_t):
+        start[k] = n
+        for m in range(n_w):
+            xi = x[k, m]
+            if xi >= node_x[0] and xi <= node_x[n_el]:
+                elem[k, m] = min(np.searchsorted(node_x, xi, side="right") - 1, n_el - 1)
+                n += 1
+            else:
+                elem[k, m] = -1
+    start[n_t] = n
+    N = np.empty((n, 3, 4))
+    s = 0
+    for k in range(n_t):
         for m in range(n_w):
             e = elem[k, m]
             if e >= 0:
-                s = 0.0
+                h = node_x[e + 1] - node_x[e]
+                hermite_into(N, s, (x[k, m] - node_x[e]) / h, h)
+                s += 1
+    return elem, start, N
+
+
+@njit(cache=True)
+def _static_deflection(elem, start, N, il, loads):
+    n, n_w = elem.shape
+    out = np.zeros(n)
+    for k in range(n):
+        s = start[k]
+        for m in range(n_w):
+            e = elem[k, m]
+            if e >= 0:
+                t = 0.0
                 for l in range(4):
-                    s += N[k, m, 0, l] * il[e, l]
-                out[k] += s * loads[k, m]
+                    t += N[s, 0, l] * il[e, l]
+                out[k] += t * loads[k, m]
+                s += 1
     return out
 
 

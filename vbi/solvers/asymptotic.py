@@ -62,7 +62,7 @@ def _plus_wheel_mass(base, c, W, Mww, R, X, out):
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, q0, Fw):
+def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, start, q0, Fw):
     """Newmark on ``L0[q] = W Fw`` from rest, ``Fw`` (n_t, n_w) the forces on the wheels."""
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
@@ -78,7 +78,7 @@ def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, q0, Fw):
     work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
-        fill_rows(B, elem[k], N[k], W, W1, W2)
+        fill_rows(B, elem[k], N, start[k], W, W1, W2)
         _plus_wheel_mass(Mb, 1.0, W, Mww, W, X, M)
         _plus_wheel_mass(Cb, 2 * v, W, Mww, W1, X, C)
         _plus_wheel_mass(Kb, vv, W, Mww, W2, X, K)
@@ -107,8 +107,8 @@ def orders(system, order: int = 2) -> list[tuple[np.ndarray, np.ndarray, np.ndar
     sub = lambda A, i, j: np.ascontiguousarray(A[np.ix_(i, j)])  # noqa: E731
     Mww, Cww, Kww = sub(veh.M, w, w), sub(veh.C, w, w), sub(veh.K, w, w)
     v = float(system.speed)
-    args = (system.newmark, v, br.M, br.C, br.K, Mww, br.B, geo.elem, geo.N, np.zeros(br.n_q))
-    kin = lambda z, r: wheel_kinematics(br.B, geo.elem, geo.N, r, system.speeds, system.accelerations, *z)  # noqa: E731
+    args = (system.newmark, v, br.M, br.C, br.K, Mww, br.B, geo.elem, geo.N, geo.start, np.zeros(br.n_q))
+    kin = lambda z, r: wheel_kinematics(br.B, geo.elem, geo.N, geo.start, r, system.speeds, system.accelerations, *z)  # noqa: E731
     out = [_loop(*args, system.static_loads[None, :] - v * v * geo.r[:, :, 2] @ Mww.T)]
     if order == 0:
         return out

@@ -158,7 +158,7 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, wor
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, r, z0, zd0):
+def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, start, r, z0, zd0):
     """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous;
     ``ub``: the boundaries of the diagonal blocks of ``uu`` (:func:`_diagonal_blocks`)."""
     n_t, n_w = elem.shape
@@ -207,7 +207,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
         v = vs[k]
         vv = v * v
         acc = acs[k]
-        fill_rows(B, elem[k], N[k], W, W1, W2)
+        fill_rows(B, elem[k], N, start[k], W, W1, W2)
         # only the wheels on the bridge couple it to the vehicle (the others' W columns are zero)
         n_on = wheels_on_bridge(elem, k, on)
         for m in range(n_w):
@@ -312,7 +312,8 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0, zd0, zdd0, f0, kc, pc, cc, tol):
+def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, start, r, z0, zd0, zdd0, f0, kc, pc, cc,
+                 tol):
     """The monolithic Newton time loop with contact springs (module docstring); ``K0`` is the
     constant block-diagonal effective matrix of vehicle and bridge, ``K0inv`` its inverse.
     Returns the histories and the first step whose contact forces did not converge (-1: none)."""
@@ -354,7 +355,7 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, r, z0,
         for i in range(n):
             pz[i] = a[1] * Z[k, i] + a[4] * Zd[k, i] + a[5] * Zdd[k, i]   # z'(t+dt) = a1 z - pz
             z[i] = Z[k, i]
-        fill_spring_rows(B, elem, N, k + 1, W, W1)
+        fill_spring_rows(B, elem, N, start, k + 1, W, W1)
         converged = False
         for it in range(50):
             big = 0.0      # the residual's terms: its round-off floor (wheel rows reach ~1e12 N)
@@ -481,7 +482,7 @@ def solve(system) -> Histories:
     Auu_inv = np.linalg.inv(effective_matrix(a, Mv[0], Cv[0], Kv[0]))    # constant: inverted once
     Z, Zdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
                                 _diagonal_blocks(Mv[0], Cv[0], Kv[0]), Auu_inv, br.M, br.C, br.K, br.B, geo.elem,
-                                geo.N, geo.r, z0, zd0)
+                                geo.N, geo.start, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
     return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
 
@@ -491,7 +492,7 @@ def _solve_spring(system) -> Histories:
     veh, br, geo = system.vehicle, system.bridge, system.geo
     k, p, c = veh.contact.parameters(system.static_loads)
     f0 = system.spring_forces0
-    W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
+    W0 = geo.rows(br.B, 0)
     n_v, n_q = veh.n_dofs, br.n_q
     z0 = np.concatenate([system.u0, np.zeros(n_q)])
     zd0 = np.concatenate([system.v0, np.zeros(n_q)])
@@ -502,7 +503,7 @@ def _solve_spring(system) -> Histories:
     K0[:n_v, :n_v] = effective_matrix(a, veh.M, veh.C, veh.K)
     K0[n_v:, n_v:] = effective_matrix(a, br.M, br.C, br.K)
     Z, Zdd, LAM, GAP, fail = _loop_spring(a, system.speeds, veh.M, veh.C, K0, np.linalg.inv(K0), system.load,
-                                          w, br.M, br.C, br.B, geo.elem, geo.N, geo.r, z0, zd0, zdd0, f0, k, p, c,
-                                          contact_tolerance(system))
+                                          w, br.M, br.C, br.B, geo.elem, geo.N, geo.start, geo.r, z0, zd0, zdd0, f0,
+                                          k, p, c, contact_tolerance(system))
     check_converged(system, fail)
     return Histories(Z[:, n_v:].copy(), Zdd[:, n_v:].copy(), Z[:, :n_v].copy(), Zdd[:, :n_v].copy(), LAM, GAP)

@@ -39,7 +39,7 @@ from .moving_load import driven_vehicle
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled):
+def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, start, r, q0, decoupled):
     """``decoupled``: the wheels' mass and damping matrices are diagonal, so a wheel off the bridge
     (a zero column of W) drops out of the contact mass and only the wheels on it are formed."""
     n_t, n_w = elem.shape
@@ -68,7 +68,7 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, r, q0, decoupled)
     work = varying_work(n_q)
     vv = v * v
     for k in range(n_t):
-        fill_rows(B, elem[k], N[k], W, W1, W2)
+        fill_rows(B, elem[k], N, start[k], W, W1, W2)
         # the wheels that enter the contact mass: those on the bridge (all of them when coupled)
         n = wheels_on_bridge(elem, k, sel) if decoupled else n_w
         for c in range(n):
@@ -154,7 +154,7 @@ def solve(system) -> Histories:
     Cww = np.ascontiguousarray(veh.C[np.ix_(w, w)])
     decoupled = is_diagonal(Mww) and is_diagonal(Cww)
     Q, Qd, Qdd = _loop(system.newmark, float(system.speed), br.M, br.C, br.K, np.linalg.inv(br.M),
-                       np.linalg.inv(Mww), Cww, system.static_loads, br.B, geo.elem, geo.N, geo.r,
+                       np.linalg.inv(Mww), Cww, system.static_loads, br.B, geo.elem, geo.N, geo.start, geo.r,
                        np.zeros(br.n_q), decoupled)
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)

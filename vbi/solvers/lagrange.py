@@ -137,7 +137,7 @@ def _bridge_columns(Kbinv, diag, W, sel, n_s, Y):
 
 @njit(cache=True, fastmath=LOOP_MATH)
 def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups, wdofs, fv, Mb, Cb, Kbinv, diag, B,
-          elem, N, r, u0, v0, acc0, q0, qdd0, lam0):
+          elem, N, start, r, u0, v0, acc0, q0, qdd0, lam0):
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
     n_q = Mb.shape[0]
@@ -174,7 +174,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
         else:
             effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
             matvec_into(Kbinv, Fb, qt)
-        fill_rows(B, elem[k + 1], N[k + 1], W, W1, W2)
+        fill_rows(B, elem[k + 1], N, start[k + 1], W, W1, W2)
         # wheel groups with no wheel on the bridge: their contact forces follow from the vehicle alone
         n_s = 0
         for g in range(n_g):
@@ -231,7 +231,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, Kbinv, B, elem, N, r,
+def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, Kbinv, B, elem, N, start, r,
                  u0, v0, acc0, q0, qdd0, f0, kc, pc, cc, tol, diag):
     """The time loop with contact springs (module docstring); returns the histories and the first
     step whose contact forces did not converge (-1: none)."""
@@ -258,7 +258,7 @@ def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, K
     for k in range(n_t - 1):
         v = vs[k + 1]
         _block_prediction(a, KM, KC, kf, U[k], Ud[k], Udd[k], hv, cv, uvt, blocks)
-        fill_spring_rows(B, elem, N, k + 1, W, W1)
+        fill_spring_rows(B, elem, N, start, k + 1, W, W1)
         if diag:
             for i in range(n_q):
                 qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
@@ -301,9 +301,23 @@ def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, K
     return Q, Qdd, U, Udd, LAM, GAP, fail
 
 
+@njit(cache=True)
+def _to_vehicle_order(H, order):
+    """Reorder the columns of a history ``H`` (n_t, n_v) in place from the solver's DOF order to
+    the vehicle's (``order[i]``: the vehicle DOF of column ``i``): a long train's histories are
+    tens of MB, which a reordered copy would allocate afresh after every run."""
+    row = np.empty(H.shape[1])
+    for k in range(H.shape[0]):
+        for i in range(H.shape[1]):
+            row[order[i]] = H[k, i]
+        for i in range(H.shape[1]):
+            H[k, i] = row[i]
+
+
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = (effective_matrix, _loop, _loop_spring, interface_forces, fill_rows, wheel_state, start_histories)
+KERNELS = (effective_matrix, _loop, _loop_spring, interface_forces, fill_rows, wheel_state, start_histories,
+           _to_vehicle_order)
 
 
 def solve(system) -> Histories:
@@ -323,7 +337,7 @@ def solve(system) -> Histories:
     Av = np.ascontiguousarray(Kvinv[np.ix_(w, w)])
     Kbinv = np.linalg.inv(effective_matrix(a, br.M, br.C, br.K))
     diag = bool(br.modal and is_diagonal(br.C))   # a modal C may be full: imported damping on the modes
-    W0 = np.einsum("wl,wlq->qw", geo.N[0, :, 0, :], br.B[np.maximum(geo.elem[0], 0)])
+    W0 = geo.rows(br.B, 0)
     if veh.contact.rigid:
         lam0 = fv[w] - (Mv[w] @ acc0 + Cv[w] @ v0 + Kv[w] @ u0)
         Avinv = np.zeros_like(Av)
@@ -331,19 +345,19 @@ def solve(system) -> Histories:
             Avinv[lo:hi, lo:hi] = np.linalg.inv(Av[lo:hi, lo:hi])
         Q, Qdd, U, Udd, LAM, GAP = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av,
                                          Avinv, blocks, groups, w, fv, br.M, br.C, Kbinv, diag, br.B, geo.elem,
-                                         geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q),
+                                         geo.N, geo.start, geo.r, u0, v0, acc0, np.zeros(br.n_q),
                                          np.linalg.solve(br.M, W0 @ lam0), lam0)
     else:
         k, p, c = veh.contact.parameters(system.static_loads)
         f0 = system.spring_forces0
         Q, Qdd, U, Udd, LAM, GAP, fail = _loop_spring(
             a, system.speeds, KM, KC, kf, KvinvS, Av, blocks, groups, w, br.M, br.C, Kbinv, br.B, geo.elem,
-            geo.N, geo.r, u0, v0, acc0, np.zeros(br.n_q), np.linalg.solve(br.M, W0 @ f0), f0, k, p, c,
+            geo.N, geo.start, geo.r, u0, v0, acc0, np.zeros(br.n_q), np.linalg.solve(br.M, W0 @ f0), f0, k, p, c,
             contact_tolerance(system), diag)
         check_converged(system, fail)
     if permuted:
-        back = np.argsort(order)
-        U, Udd = U[:, back], Udd[:, back]
+        _to_vehicle_order(U, order)
+        _to_vehicle_order(Udd, order)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
 

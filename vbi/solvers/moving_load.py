@@ -16,11 +16,11 @@ from . import Histories, rigid_only
 def load_history(system, loads: np.ndarray) -> np.ndarray:
     """Generalised bridge load ``sum_i W(x_i(t)) P_i`` on the time grid, (n_t, n_q)."""
     geo = system.geo
-    return _load_history(system.bridge.B, geo.elem, geo.N, np.ascontiguousarray(loads, dtype=float))
+    return _load_history(system.bridge.B, geo.elem, geo.N, geo.start, np.ascontiguousarray(loads, dtype=float))
 
 
 @njit(cache=True)
-def _load_history(B, elem, N, loads):
+def _load_history(B, elem, N, start, loads):
     # compiled: a vectorised form gathers B for every wheel and step, (n_t, n_w, 4, n_q) numbers,
     # which for a 50-axle train is most of a run's time and memory
     n_t, n_w = elem.shape
@@ -29,14 +29,16 @@ def _load_history(B, elem, N, loads):
     for k in range(n_t):
         for j in range(n_q):
             F[k, j] = 0.0
+        s = start[k]
         for m in range(n_w):
             e = elem[k, m]
             if e < 0:
                 continue          # off the bridge
             for l in range(4):
-                c = loads[m] * N[k, m, 0, l]
+                c = loads[m] * N[s, 0, l]
                 for j in range(n_q):
                     F[k, j] += c * B[e, l, j]
+            s += 1
     return F
 
 
@@ -46,8 +48,8 @@ def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
     Returns ``U, Udd, LAM, GAP`` (the gap is zero by construction).
     """
     veh, geo = system.vehicle, system.geo
-    uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.r, system.speeds, system.accelerations,
-                                  Q, Qd, Qdd)
+    uw, vw, aw = wheel_kinematics(system.bridge.B, geo.elem, geo.N, geo.start, geo.r, system.speeds,
+                                  system.accelerations, Q, Qd, Qdd)
     n_u, n_t = system.n_up, system.t.size
     M, C, K, f = veh.M, veh.C, veh.K, system.load
     u = slice(0, n_u)
