@@ -45,7 +45,7 @@ import numpy as np
 from numba import njit
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state, wheels_on_bridge
-from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into, start_histories
+from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into
 from . import Histories, check_converged, contact_tolerance, is_diagonal
 
 
@@ -101,7 +101,8 @@ def _block_prediction(a, KM, KC, kf, u, v, acc, h, c, out, blocks):
 def _correct(a, uvt, KvinvS, qt, Y, f, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k, blocks, groups):
     """Step ``k -> k + 1`` from the predictions and the contact forces ``f``:
     ``u = u~ - Kv_bar^-1 S f``, ``q = q~ + Kb_bar^-1 W f``, then their velocities and accelerations
-    (``blocks``, ``groups``: each car's DOFs and wheels)."""
+    (``blocks``, ``groups``: each car's DOFs and wheels; the velocities ``Ud``, ``Qd`` hold two
+    steps, see :func:`_start`)."""
     u1, q1 = U[k + 1], Q[k + 1]
     for g in range(blocks.size - 1):
         for i in range(np.uint64(blocks[g]), np.uint64(blocks[g + 1])):
@@ -109,13 +110,27 @@ def _correct(a, uvt, KvinvS, qt, Y, f, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k, bloc
             for m in range(np.uint64(groups[g]), np.uint64(groups[g + 1])):
                 s -= KvinvS[i, m] * f[m]
             u1[i] = s
-    advance_into(a, u1, U[k], Ud[k], Udd[k], Ud[k + 1], Udd[k + 1])
+    advance_into(a, u1, U[k], Ud[k & 1], Udd[k], Ud[(k + 1) & 1], Udd[k + 1])
     for i in range(qt.size):
         s = qt[i]
         for c in range(n_s):
             s += Y[i, sel[c]] * f[sel[c]]
         q1[i] = s
-    advance_into(a, q1, Q[k], Qd[k], Qdd[k], Qd[k + 1], Qdd[k + 1])
+    advance_into(a, q1, Q[k], Qd[k & 1], Qdd[k], Qd[(k + 1) & 1], Qdd[k + 1])
+
+
+@njit(cache=True, inline="always")
+def _start(n_t, x0, v0, acc0):
+    """Displacement and acceleration histories (n_t, n) and the velocities of two steps (2, n),
+    row ``k & 1`` holding step ``k``'s: the velocities are not a result, and a long train's
+    history of them was megabytes a run.  Row 0 holds the initial state."""
+    n = x0.size
+    X, V, A = np.empty((n_t, n)), np.empty((2, n)), np.empty((n_t, n))
+    for i in range(n):
+        X[0, i] = x0[i]
+        V[0, i] = v0[i]
+        A[0, i] = acc0[i]
+    return X, V, A
 
 
 @njit(cache=True, inline="always")
@@ -141,8 +156,8 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
     n_t, n_w = elem.shape
     n_v = Mv.shape[0]
     n_q = Mb.shape[0]
-    U, Ud, Udd = start_histories(n_t, u0, v0, acc0)
-    Q, Qd, Qdd = start_histories(n_t, q0, q0, qdd0)    # the bridge starts at rest
+    U, Ud, Udd = _start(n_t, u0, v0, acc0)
+    Q, Qd, Qdd = _start(n_t, q0, q0, qdd0)    # the bridge starts at rest
     LAM = np.empty((n_t, n_w))
     GAP = np.empty((n_t, n_w))
     # every array is written before it is read: np.empty only (np.zeros would compile on its own)
@@ -164,15 +179,15 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
     n_g = groups.size - 1
     for k in range(n_t - 1):
         # uncoupled predictions with the constant inverted effective matrices
-        _block_prediction(a, KM, KC, kf, U[k], Ud[k], Udd[k], hv, cv, uvt, blocks)
+        _block_prediction(a, KM, KC, kf, U[k], Ud[k & 1], Udd[k], hv, cv, uvt, blocks)
         # the bridge's prediction (written out in both loops: as an inlined helper taking the
         # histories the step measured 12-22 % slower)
         if diag:
             for i in range(n_q):
-                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
-                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]))
+                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k & 1, i] + a[3] * Qdd[k, i])
+                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k & 1, i] + a[5] * Qdd[k, i]))
         else:
-            effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+            effective_rhs_into(a, Mb, Cb, Q[k], Qd[k & 1], Qdd[k], hb, cb, Fb)
             matvec_into(Kbinv, Fb, qt)
         fill_rows(B, elem[k + 1], N, start[k + 1], W, W1, W2)
         # wheel groups with no wheel on the bridge: their contact forces follow from the vehicle alone
@@ -209,8 +224,8 @@ def _loop(a, vs, acs, Mv, Cv, Kv, KM, KC, kf, KvinvS, Av, Avinv, blocks, groups,
         for c in range(n_s):
             lam[sel[c]] = xs[c]
         _correct(a, uvt, KvinvS, qt, Y, lam, sel, n_s, U, Ud, Udd, Q, Qd, Qdd, k, blocks, groups)
-        u1, ud1, udd1 = U[k + 1], Ud[k + 1], Udd[k + 1]
-        q1, qd1, qdd1 = Q[k + 1], Qd[k + 1], Qdd[k + 1]
+        u1, ud1, udd1 = U[k + 1], Ud[(k + 1) & 1], Udd[k + 1]
+        q1, qd1, qdd1 = Q[k + 1], Qd[(k + 1) & 1], Qdd[k + 1]
         # project the wheel velocity and acceleration onto the constraint (module docstring)
         wheel_state(W, W1, W2, q1, qd1, qdd1, r, elem, k + 1, vs[k + 1], acs[k + 1], uw, vw, aw)
         for m in range(n_w):
@@ -238,8 +253,8 @@ def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, K
     n_t, n_w = elem.shape
     n_v = KM.shape[0]
     n_q = Mb.shape[0]
-    U, Ud, Udd = start_histories(n_t, u0, v0, acc0)
-    Q, Qd, Qdd = start_histories(n_t, q0, q0, qdd0)
+    U, Ud, Udd = _start(n_t, u0, v0, acc0)
+    Q, Qd, Qdd = _start(n_t, q0, q0, qdd0)
     LAM = np.empty((n_t, n_w))
     GAP = np.empty((n_t, n_w))
     for m in range(n_w):
@@ -257,22 +272,22 @@ def _loop_spring(a, vs, KM, KC, kf, KvinvS, Av, blocks, groups, wdofs, Mb, Cb, K
     on = np.empty(n_w, np.int64)
     for k in range(n_t - 1):
         v = vs[k + 1]
-        _block_prediction(a, KM, KC, kf, U[k], Ud[k], Udd[k], hv, cv, uvt, blocks)
+        _block_prediction(a, KM, KC, kf, U[k], Ud[k & 1], Udd[k], hv, cv, uvt, blocks)
         fill_spring_rows(B, elem, N, start, k + 1, W, W1)
         if diag:
             for i in range(n_q):
-                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k, i] + a[3] * Qdd[k, i])
-                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]))
+                qt[i] = Kbinv[i, i] * (Mb[i, i] * (a[0] * Q[k, i] + a[2] * Qd[k & 1, i] + a[3] * Qdd[k, i])
+                                       + Cb[i, i] * (a[1] * Q[k, i] + a[4] * Qd[k & 1, i] + a[5] * Qdd[k, i]))
         else:
-            effective_rhs_into(a, Mb, Cb, Q[k], Qd[k], Qdd[k], hb, cb, Fb)
+            effective_rhs_into(a, Mb, Cb, Q[k], Qd[k & 1], Qdd[k], hb, cb, Fb)
             matvec_into(Kbinv, Fb, qt)
         n_on = wheels_on_bridge(elem, k + 1, on)
         _bridge_columns(Kbinv, diag, W, on, n_on, Y)
         for i in range(n_q):
-            pq[i] = a[1] * Q[k, i] + a[4] * Qd[k, i] + a[5] * Qdd[k, i]   # q'(t+dt) = a1 q - pq
+            pq[i] = a[1] * Q[k, i] + a[4] * Qd[k & 1, i] + a[5] * Qdd[k, i]   # q'(t+dt) = a1 q - pq
         for m in range(n_w):
             d = wdofs[m]
-            pv = a[1] * U[k, d] + a[4] * Ud[k, d] + a[5] * Udd[k, d]
+            pv = a[1] * U[k, d] + a[4] * Ud[k & 1, d] + a[5] * Udd[k, d]
             d0[m], dd0[m] = compression(W, W1, m, uvt[d], pv, qt, pq, r, k + 1, a[1], v)
             for l in range(n_w):
                 A[m, l] = Av[m, l]
@@ -316,8 +331,7 @@ def _to_vehicle_order(H, order):
 
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
-KERNELS = (effective_matrix, _loop, _loop_spring, interface_forces, fill_rows, wheel_state, start_histories,
-           _to_vehicle_order)
+KERNELS = (effective_matrix, _loop, _loop_spring, interface_forces, fill_rows, wheel_state, _to_vehicle_order)
 
 
 def solve(system) -> Histories:
