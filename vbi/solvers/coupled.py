@@ -158,9 +158,12 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, wor
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
-def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, start, r, z0, zd0):
+def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, spans, Auu_inv, Mb, Cb, Kb, B, elem, N, start, r, z0, zd0):
     """``Mv, Cv, Kv``: the vehicle matrices' blocks ``(uu, uw, wu, ww, wheel rows)``, contiguous;
-    ``ub``: the boundaries of the diagonal blocks of ``uu`` (:func:`_diagonal_blocks`)."""
+    ``ub``: the boundaries of the diagonal blocks of ``uu`` (:func:`_diagonal_blocks`); ``spans``:
+    the columns outside which the upper rows' wheel columns, the wheel rows' upper columns and
+    the wheel rows' wheel columns are zero (:func:`_spans`: a train's car couples only its own)."""
+    uw_span, wu_span, ww_span = spans
     n_t, n_w = elem.shape
     n_q = Mb.shape[0]
     Muu, Muw, Mwu, Mww, Mw = Mv
@@ -239,7 +242,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
                         Cur[i, j] += cu * WT[c, j] + 2 * mu * A1[c, j]
                         Kur[i, j] += ku * WT[c, j] + cu * A1[c, j] + mu * A2[c, j]
             s = fv[i]
-            for m in range(n_w):
+            for m in range(np.uint64(uw_span[i, 0]), np.uint64(uw_span[i, 1])):
                 s -= Muw[i, m] * g1[m] + Cuw[i, m] * g2[m] + Kuw[i, m] * r0[m]
             F[i] = s
         # the wheel rows' terms of the wheels on the bridge: X = Mww W^T, Cww W^T + 2 Mww A1, ...
@@ -258,7 +261,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
                         X2[c, j] += cw * WT[d, j] + 2 * mw * A1[d, j]
                         X3[c, j] += kw * WT[d, j] + cw * A1[d, j] + mw * A2[d, j]
             s = fv[n_u + m]
-            for l in range(n_w):
+            for l in range(np.uint64(ww_span[m, 0]), np.uint64(ww_span[m, 1])):
                 s -= Mww[m, l] * g1[l] + Cww[m, l] * g2[l] + Kww[m, l] * r0[l]
             g3[c] = s
         # bridge rows: upper columns W Mwu (and C, K); bridge columns the bridge's own plus W X; load W g3
@@ -275,7 +278,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
             for c in range(n_on):
                 m = on[c]
                 w = W[i, m]
-                for l in range(n_u):
+                for l in range(np.uint64(wu_span[m, 0]), np.uint64(wu_span[m, 1])):
                     Mll[i, l] += w * Mwu[m, l]
                     Cll[i, l] += w * Cwu[m, l]
                     Kll[i, l] += w * Kwu[m, l]
@@ -305,7 +308,9 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, Auu_inv, Mb, Cb, Kb, B, elem, N, 
             ud[n_u + m] = vw[m]
         for m in range(n_w):
             s = fv[n_u + m]
-            for j in range(n_v):
+            for j in range(np.uint64(wu_span[m, 0]), np.uint64(wu_span[m, 1])):      # upper columns
+                s -= Mw[m, j] * Udd[k, j] + Cw[m, j] * ud[j] + Kw[m, j] * U[k, j]
+            for j in range(np.uint64(n_u + ww_span[m, 0]), np.uint64(n_u + ww_span[m, 1])):   # wheel columns
                 s -= Mw[m, j] * Udd[k, j] + Cw[m, j] * ud[j] + Kw[m, j] * U[k, j]
             LAM[k, m] = s
     return Z, Zdd, U, Udd, LAM
@@ -469,6 +474,16 @@ def _diagonal_blocks(*A: np.ndarray) -> np.ndarray:
     return np.r_[0, np.flatnonzero(reach == cols) + 1].astype(np.int64)
 
 
+def _spans(*A: np.ndarray) -> np.ndarray:
+    """For each row of the matrices ``A`` (of one shape), the columns ``[first, last + 1)`` of
+    its non-zeros in any of them ((0, 0) for a zero row): sums over a row can skip the rest."""
+    nz = np.any([a != 0 for a in A], axis=0)
+    n = nz.shape[1]
+    first = np.where(nz.any(axis=1), np.argmax(nz, axis=1), 0)
+    last = np.where(nz.any(axis=1), n - np.argmax(nz[:, ::-1], axis=1), 0)
+    return np.ascontiguousarray(np.stack([first, last], axis=1), dtype=np.int64)
+
+
 def solve(system) -> Histories:
     """Solve the coupled vehicle–bridge system monolithically."""
     veh, br, geo = system.vehicle, system.bridge, system.geo
@@ -481,7 +496,9 @@ def solve(system) -> Histories:
     Mv, Cv, Kv = _blocks(veh.M, n_u), _blocks(veh.C, n_u), _blocks(veh.K, n_u)
     Auu_inv = np.linalg.inv(effective_matrix(a, Mv[0], Cv[0], Kv[0]))    # constant: inverted once
     Z, Zdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
-                                _diagonal_blocks(Mv[0], Cv[0], Kv[0]), Auu_inv, br.M, br.C, br.K, br.B, geo.elem,
+                                _diagonal_blocks(Mv[0], Cv[0], Kv[0]),
+                                (_spans(Mv[1], Cv[1], Kv[1]), _spans(Mv[2], Cv[2], Kv[2]), _spans(Mv[3], Cv[3], Kv[3])),
+                                Auu_inv, br.M, br.C, br.K, br.B, geo.elem,
                                 geo.N, geo.start, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
     return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
