@@ -157,3 +157,26 @@ def test_bridge_presets_frequencies_against_the_exact_beam(preset):
     if preset == "hsr_40m":       # and the closed form pi / (2 L^2) sqrt(EI / m) of one span
         assert exact[0] == pytest.approx(np.pi / (2 * 40.0**2) * np.sqrt(3.6e10 * 8.8 / 25000.0), rel=1e-10)
     assert build_bridge(cfg).freqs[0] == pytest.approx(exact[0], rel=1e-4)
+
+
+@pytest.mark.parametrize("bridge", ["thesis_25m", "continuous_3span"])
+def test_run_deck_table_holds_the_dense_tables_values_on_the_bridge(bridge):
+    # a run keeps the Hermite values of the wheels on the bridge only, found element by element
+    # from each wheel's last: the same elements and values as the dense point-wise tables, for
+    # a train's positions, random ones (any order) and the nodes themselves
+    s = build_system(vbi.compose([f"bridge={bridge}", "vehicle=train", "vehicle.n_cars=2"]))
+    br = s.bridge
+    nodes = np.asarray(br.beam.node_x, dtype=float)
+    rng = np.random.default_rng(7)
+    back_and_forth = np.repeat(np.r_[nodes, nodes[::-1]][:, None], 3, 1)
+    for x in (s.geo.x, rng.uniform(-5.0, br.length + 5.0, (400, 5)), back_and_forth):
+        elem, N = br.contact_tables(x)
+        elem2, start, N2 = br.deck_table(x)
+        assert np.array_equal(elem2, elem)
+        assert np.array_equal(start, np.r_[0, np.cumsum(np.sum(elem >= 0, axis=1))])
+        assert np.array_equal(N2, N[elem >= 0])
+    assert 0.2 < np.mean(s.geo.elem >= 0) < 0.8 and s.geo.N.shape[0] == np.sum(s.geo.elem >= 0)
+    # the static deflection is the same from either table
+    u_dense = br.static_deflection(*br.contact_tables(s.geo.x), s.static_loads)
+    u_run = br.static_deflection(s.geo.elem, s.geo.N, s.static_loads, s.geo.start)
+    assert np.array_equal(u_run, u_dense) and np.max(np.abs(u_run)) > 1e-4

@@ -181,7 +181,9 @@ class BridgeModel:
             on = elem2 >= 0
             start = np.r_[0, np.cumsum(np.count_nonzero(on, axis=1))].astype(np.int64)
             N = np.asarray(N).reshape(-1, n_w, 3, 4)[on]
-        loads = np.broadcast_to(np.asarray(loads, dtype=float), elem.shape).reshape(-1, n_w)
+        loads = np.asarray(loads, dtype=float)
+        # constant loads (n_w,) stay one row: the kernel reads row 0 for every step
+        loads = loads.reshape(1, n_w) if loads.shape == (n_w,) else np.broadcast_to(loads, elem.shape).reshape(-1, n_w)
         out = _static_deflection(elem2, start, np.ascontiguousarray(N, dtype=float), il, np.ascontiguousarray(loads))
         return out.reshape(elem.shape[:-1])
 
@@ -228,13 +230,22 @@ def _deck_slots(x, node_x):
     n_el = node_x.size - 1
     elem = np.empty((n_t, n_w), np.int64)
     start = np.empty(n_t + 1, np.int64)
+    last = np.zeros(n_w, np.int64)      # each wheel's last element: it moves on by one at most
     n = 0
     for k in range(n_t):
         start[k] = n
         for m in range(n_w):
             xi = x[k, m]
             if xi >= node_x[0] and xi <= node_x[n_el]:
-                elem[k, m] = min(np.searchsorted(node_x, xi, side="right") - 1, n_el - 1)
+                # the element e with node_x[e] <= xi < node_x[e + 1] (the last one up to its end
+                # node), searched from the wheel's last: searchsorted(node_x, xi, "right") - 1
+                e = last[m]
+                while e < n_el - 1 and xi >= node_x[e + 1]:
+                    e += 1
+                while e > 0 and xi < node_x[e]:
+                    e -= 1
+                last[m] = e
+                elem[k, m] = e
                 n += 1
             else:
                 elem[k, m] = -1
@@ -257,13 +268,14 @@ def _static_deflection(elem, start, N, il, loads):
     out = np.zeros(n)
     for k in range(n):
         s = start[k]
+        row = k if loads.shape[0] > 1 else 0
         for m in range(n_w):
             e = elem[k, m]
             if e >= 0:
                 t = 0.0
                 for l in range(4):
                     t += N[s, 0, l] * il[e, l]
-                out[k] += t * loads[k, m]
+                out[k] += t * loads[row, m]
                 s += 1
     return out
 

@@ -479,6 +479,8 @@ def _spans(*A: np.ndarray) -> np.ndarray:
     its non-zeros in any of them ((0, 0) for a zero row): sums over a row can skip the rest."""
     nz = np.any([a != 0 for a in A], axis=0)
     n = nz.shape[1]
+    if n == 0:                  # no columns (a vehicle of wheels only has no upper DOFs)
+        return np.zeros((nz.shape[0], 2), dtype=np.int64)
     first = np.where(nz.any(axis=1), np.argmax(nz, axis=1), 0)
     last = np.where(nz.any(axis=1), n - np.argmax(nz[:, ::-1], axis=1), 0)
     return np.ascontiguousarray(np.stack([first, last], axis=1), dtype=np.int64)
