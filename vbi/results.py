@@ -155,7 +155,8 @@ def result_arrays(system: System, h: Histories, names=None) -> dict[str, np.ndar
 
 
 def _peak(x: np.ndarray) -> float:
-    return float(np.max(np.abs(x)))
+    # max |x| without a temporary |x| (a train's histories are megabytes; NaN still propagates)
+    return float(np.maximum(np.max(x), -np.min(x)))
 
 
 def _column_peaks(a: np.ndarray) -> np.ndarray:
@@ -207,7 +208,9 @@ class _Derived:
     @cached_property
     def unloading(self) -> np.ndarray:
         q0 = self.s.static_loads
-        return (q0 - self.h.lam) / np.where(q0 > 0, q0, np.nan)
+        out = np.subtract(q0, self.h.lam)
+        out /= np.where(q0 > 0, q0, np.nan)
+        return out
 
     @cached_property
     def loss(self) -> np.ndarray:
