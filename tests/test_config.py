@@ -103,6 +103,16 @@ def test_run_dataset_falls_back_on_misaligned_variables():
     assert two.wheel.attrs["units"] == "1" and float(two.x.sel(wheel=1)) == 4.0
 
 
+def test_run_dataset_falls_back_when_xarray_changes_its_direct_path(monkeypatch):
+    ref = vbi.simulate(vbi.compose(["vehicle=sprung_mass"]))
+
+    def changed(*args, **kwargs):
+        raise TypeError("unexpected signature")
+    for direct in (changed, None):        # a changed signature, then a release without it
+        monkeypatch.setattr(results, "_direct_constructor", lambda direct=direct: direct)
+        xr.testing.assert_identical(vbi.simulate(vbi.compose(["vehicle=sprung_mass"])), ref)
+
+
 def test_vbi_run_writes_result_nc(cli, tmp_path):
     out = tmp_path / "x"
     code, stdout, err = cli(run_entry, "vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange",

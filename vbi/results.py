@@ -449,7 +449,7 @@ def dataset(data: dict[str, xr.Variable], coords: dict[str, xr.Variable], attrs:
     """
     import xarray as xr
 
-    direct = getattr(xr.Dataset, "_construct_direct", None)
+    direct = _direct_constructor()
     sizes: dict[str, int] = {}
     for v in (*data.values(), *coords.values()):
         for dim, n in zip(v.dims, v.shape):
@@ -463,7 +463,18 @@ def dataset(data: dict[str, xr.Variable], coords: dict[str, xr.Variable], attrs:
             indexes[name] = _index(name, v)
             v = indexes[name].create_variables({name: v})[name]
         variables[name] = v
-    return direct(variables, set(coords), sizes, dict(attrs), indexes)
+    try:
+        return direct(variables, set(coords), sizes, dict(attrs), indexes)
+    except TypeError:             # a private method whose signature an xarray release changed
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _direct_constructor():
+    """xarray's constructor of a dataset from consistent parts (private, stable since 2020), or
+    None where a release has dropped it."""
+    import xarray as xr
+
+    return getattr(xr.Dataset, "_construct_direct", None)
 
 
 _INDEXES: dict[tuple, object] = {}
@@ -479,5 +490,7 @@ def _index(name: str, v: xr.Variable):
     key = (name, v.dtype.str, v.values.tobytes())
     index = _INDEXES.get(key)
     if index is None:
+        if len(_INDEXES) >= 256:      # bounded: a sweep over train lengths makes one per length
+            _INDEXES.clear()
         index = _INDEXES[key] = PandasIndex.from_variables({name: v}, options={})
     return index
