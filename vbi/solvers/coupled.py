@@ -84,8 +84,8 @@ def _upper_blocks_system_into(a, M, C, K, F, U, V, A, k, n_u, ub, h, c, x, Keff)
     and the bridge columns only (a train's upper DOFs are coupled only through the bridge)."""
     n = F.size
     for j in range(n):
-        h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
-        c[j] = a[1] * U[k - 1, j] + a[4] * V[k - 1, j] + a[5] * A[k - 1, j]
+        h[j] = a[0] * U[(k - 1) & 1, j] + a[2] * V[(k - 1) & 1, j] + a[3] * A[(k - 1) & 1, j]
+        c[j] = a[1] * U[(k - 1) & 1, j] + a[4] * V[(k - 1) & 1, j] + a[5] * A[(k - 1) & 1, j]
     for g in range(ub.size - 1):
         # unsigned bounds: no wraparound test on each access (see vbi.solvers.lagrange)
         lo, hi = np.uint64(ub[g]), np.uint64(ub[g + 1])
@@ -107,7 +107,7 @@ def _upper_blocks_system_into(a, M, C, K, F, U, V, A, k, n_u, ub, h, c, x, Keff)
 
 @njit(cache=True, inline="always")
 def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, work, blocks):
-    """The Newmark step to row ``k >= 1`` of the coupled histories, as
+    """The Newmark step to step ``k >= 1`` of the coupled state (rows ``k & 1``), as
     :func:`vbi.newmark.varying_row_into`, with the system solved by block elimination: its
     upper-vehicle block ``Auu = a0 Muu + a1 Cuu + Kuu`` is constant (``Auu_inv`` its inverse), so
     only the bridge's Schur complement ``S = Abb - Abu Auu^-1 Aub`` is factorised each step
@@ -148,13 +148,13 @@ def _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, wor
         sb[i, 0] = t
     lu_solve_into(S, sb)
     for i in range(n_q):
-        Z[k, n_u + i] = sb[i, 0]
+        Z[k & 1, n_u + i] = sb[i, 0]
     for i in range(n_u):
         t = y[i]
         for j in range(n_q):
             t -= Y[i, j] * sb[j, 0]
-        Z[k, i] = t
-    advance_into(a, Z[k], Z[k - 1], Zd[k - 1], Zdd[k - 1], Zd[k], Zdd[k])
+        Z[k & 1, i] = t
+    advance_into(a, Z[k & 1], Z[(k - 1) & 1], Zd[(k - 1) & 1], Zdd[(k - 1) & 1], Zd[k & 1], Zdd[k & 1])
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
@@ -172,9 +172,13 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, spans, Auu_inv, Mb, Cb, Kb, B, el
     n_v = Mw.shape[1]
     n = n_u + n_q
     # every array is written before it is read: np.empty only (np.zeros would compile on its own)
-    Z = np.empty((n_t, n))
-    Zd = np.empty((n_t, n))
-    Zdd = np.empty((n_t, n))
+    # the coupled state of two steps (row k & 1 holds step k's: the step needs only the last
+    # one) and the histories of the bridge and the vehicle, written step by step
+    Z = np.empty((2, n))
+    Zd = np.empty((2, n))
+    Zdd = np.empty((2, n))
+    Q = np.empty((n_t, n_q))
+    Qdd = np.empty((n_t, n_q))
     U = np.empty((n_t, n_v))
     Udd = np.empty((n_t, n_v))
     LAM = np.empty((n_t, n_w))
@@ -293,15 +297,18 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, spans, Auu_inv, Mb, Cb, Kb, B, el
         else:
             _block_step(a, M, C, K, F, Z, Zd, Zdd, k, n_u, ub, Auu_inv, coupled_row, work, blocks)
         # the wheels follow the bridge and the profile; their equations give the contact force
+        z, zd, zdd = Z[k & 1], Zd[k & 1], Zdd[k & 1]
         for j in range(n_q):
-            q[j] = Z[k, n_u + j]
-            qd[j] = Zd[k, n_u + j]
-            qdd[j] = Zdd[k, n_u + j]
+            q[j] = z[n_u + j]
+            qd[j] = zd[n_u + j]
+            qdd[j] = zdd[n_u + j]
+            Q[k, j] = z[n_u + j]
+            Qdd[k, j] = zdd[n_u + j]
         wheel_state(W, W1, W2, q, qd, qdd, r, elem, k, v, acc, uw, vw, aw)
         for i in range(n_u):
-            U[k, i] = Z[k, i]
-            Udd[k, i] = Zdd[k, i]
-            ud[i] = Zd[k, i]
+            U[k, i] = z[i]
+            Udd[k, i] = zdd[i]
+            ud[i] = zd[i]
         for m in range(n_w):
             U[k, n_u + m] = uw[m]
             Udd[k, n_u + m] = aw[m]
@@ -313,7 +320,7 @@ def _loop(a, vs, acs, Mv, Cv, Kv, fv, n_u, ub, spans, Auu_inv, Mb, Cb, Kb, B, el
             for j in range(np.uint64(n_u + ww_span[m, 0]), np.uint64(n_u + ww_span[m, 1])):   # wheel columns
                 s -= Mw[m, j] * Udd[k, j] + Cw[m, j] * ud[j] + Kw[m, j] * U[k, j]
             LAM[k, m] = s
-    return Z, Zdd, U, Udd, LAM
+    return Q, Qdd, U, Udd, LAM
 
 
 @njit(cache=True, fastmath=LOOP_MATH)
@@ -497,13 +504,13 @@ def solve(system) -> Histories:
     a = system.newmark
     Mv, Cv, Kv = _blocks(veh.M, n_u), _blocks(veh.C, n_u), _blocks(veh.K, n_u)
     Auu_inv = np.linalg.inv(effective_matrix(a, Mv[0], Cv[0], Kv[0]))    # constant: inverted once
-    Z, Zdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
+    Q, Qdd, U, Udd, LAM = _loop(a, system.speeds, system.accelerations, Mv, Cv, Kv, system.load, int(n_u),
                                 _diagonal_blocks(Mv[0], Cv[0], Kv[0]),
                                 (_spans(Mv[1], Cv[1], Kv[1]), _spans(Mv[2], Cv[2], Kv[2]), _spans(Mv[3], Cv[3], Kv[3])),
                                 Auu_inv, br.M, br.C, br.K, br.B, geo.elem,
                                 geo.N, geo.start, geo.r, z0, zd0)
     gap = np.zeros_like(LAM)     # the wheels are placed on the constraint
-    return Histories(Z[:, n_u:].copy(), Zdd[:, n_u:].copy(), U, Udd, LAM, gap)
+    return Histories(Q, Qdd, U, Udd, LAM, gap)
 
 
 def _solve_spring(system) -> Histories:
