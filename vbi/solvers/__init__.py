@@ -86,6 +86,11 @@ def is_diagonal(A: np.ndarray) -> bool:
     return not np.any(A - np.diag(np.diag(A)))
 
 
+def nonzero_pattern(*A: np.ndarray) -> np.ndarray:
+    """Where any of the matrices ``A`` (of one shape) has a non-zero entry (boolean)."""
+    return np.any([a != 0 for a in A], axis=0)
+
+
 def check_converged(system, fail: int) -> None:
     """Raise if a time loop reports a step whose contact forces did not converge."""
     if fail >= 0:

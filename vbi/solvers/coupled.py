@@ -65,7 +65,7 @@ from ..newmark import (
     varying_row_into,
     varying_work,
 )
-from . import Histories, check_converged, contact_tolerance
+from . import Histories, check_converged, contact_tolerance, nonzero_pattern
 
 
 @njit(cache=True)
@@ -473,7 +473,7 @@ def _diagonal_blocks(*A: np.ndarray) -> np.ndarray:
     """The boundaries ``[0, ..., n]`` of the contiguous diagonal blocks that the non-zeros of the
     square matrices ``A`` form: a train's cars (each car's upper DOFs are contiguous); one block
     when the matrices couple every DOF."""
-    nz = np.any([a != 0 for a in A], axis=0)
+    nz = nonzero_pattern(*A)
     nz |= nz.T
     cols = np.arange(nz.shape[0])
     # the furthest column rows 0..i reach: a block ends at row i when that is i itself
@@ -484,7 +484,7 @@ def _diagonal_blocks(*A: np.ndarray) -> np.ndarray:
 def _spans(*A: np.ndarray) -> np.ndarray:
     """For each row of the matrices ``A`` (of one shape), the columns ``[first, last + 1)`` of
     its non-zeros in any of them ((0, 0) for a zero row): sums over a row can skip the rest."""
-    nz = np.any([a != 0 for a in A], axis=0)
+    nz = nonzero_pattern(*A)
     n = nz.shape[1]
     if n == 0:                  # no columns (a vehicle of wheels only has no upper DOFs)
         return np.zeros((nz.shape[0], 2), dtype=np.int64)

@@ -46,7 +46,7 @@ from numba import njit
 
 from ..contact import compression, fill_rows, fill_spring_rows, interface_forces, wheel_state, wheels_on_bridge
 from ..newmark import LOOP_MATH, advance_into, effective_matrix, effective_rhs_into, matvec_into
-from . import Histories, check_converged, contact_tolerance, is_diagonal
+from . import Histories, check_converged, contact_tolerance, is_diagonal, nonzero_pattern
 
 
 # the small helpers are inlined into the time loop: as calls the step is measurably slower (~6 %)
@@ -385,7 +385,7 @@ def _cars(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     wdofs = np.asarray(vehicle.contact_dofs, dtype=np.int64)
     if len(vehicle.bodies) <= 1:        # one car: one group (the search costs 0.06 ms a run)
         return _one_group(n, wdofs.size)
-    coupled = (vehicle.M != 0) | (vehicle.C != 0) | (vehicle.K != 0)
+    coupled = nonzero_pattern(vehicle.M, vehicle.C, vehicle.K)
     coupled |= coupled.T
     # the same train is run again and again (a sweep over speed or suspension): the search
     # depends only on the matrices' pattern and costs 0.2 ms for four cars
