@@ -187,7 +187,7 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
         for i in range(n):
             A[0, i] = x[i, 0]
         return
-    effective_system_into(a, M, C, K, F, U, V, A, k, 0, h, c, x, Keff)
+    effective_system_into(a, M, C, K, F, U, V, A, k, h, c, x, Keff)
     lu_solve_into(Keff, x)
     for i in range(n):
         U[k, i] = x[i, 0]
@@ -195,11 +195,10 @@ def varying_row_into(a, M, C, K, F, U, V, A, k, work):
 
 
 @njit(cache=True, inline="always")
-def effective_system_into(a, M, C, K, F, U, V, A, k, skip, h, c, x, Keff):
+def effective_system_into(a, M, C, K, F, U, V, A, k, h, c, x, Keff):
     """The Newmark system of the step to row ``k`` of ``M u'' + C u' + K u = F``: the effective
     load ``F + M h + C c`` (``h``, ``c`` from row ``k - 1``) into ``x`` (n, 1), and
-    ``K_eff = a0 M + a1 C + K`` into ``Keff``, all but its leading ``skip`` x ``skip`` block
-    (a constant block the caller has inverted once)."""
+    ``K_eff = a0 M + a1 C + K`` into ``Keff``."""
     n = F.size
     for j in range(n):
         h[j] = a[0] * U[k - 1, j] + a[2] * V[k - 1, j] + a[3] * A[k - 1, j]
@@ -209,7 +208,7 @@ def effective_system_into(a, M, C, K, F, U, V, A, k, skip, h, c, x, Keff):
         for j in range(n):
             s += M[i, j] * h[j] + C[i, j] * c[j]
         x[i, 0] = s
-        for j in range(0 if i >= skip else skip, n):
+        for j in range(n):
             Keff[i, j] = a[0] * M[i, j] + a[1] * C[i, j] + K[i, j]
 
 

@@ -79,9 +79,10 @@ def _put(D, X):
 
 @njit(cache=True, inline="always")
 def _upper_blocks_system_into(a, M, C, K, F, U, V, A, k, n_u, ub, h, c, x, Keff):
-    """:func:`vbi.newmark.effective_system_into` with ``skip = n_u`` for an upper-vehicle block
-    that is block-diagonal with the blocks ``ub``: its rows' loads sum over their car's block
-    and the bridge columns only (a train's upper DOFs are coupled only through the bridge)."""
+    """:func:`vbi.newmark.effective_system_into` for the step to ``k`` (state rows ``k & 1``),
+    without the constant upper-vehicle block of ``K_eff`` (the caller has inverted it once), that
+    block being block-diagonal with the blocks ``ub``: the upper rows' loads sum over their car's
+    block and the bridge columns only (a train's upper DOFs are coupled only through the bridge)."""
     n = F.size
     for j in range(n):
         h[j] = a[0] * U[(k - 1) & 1, j] + a[2] * V[(k - 1) & 1, j] + a[3] * A[(k - 1) & 1, j]
