@@ -5,7 +5,7 @@ from conftest import EI, F1, MASS, P_SPRUNG, L
 
 import vbi
 from vbi.bridge import rayleigh_coefficients
-from vbi.bridge.beam import build_beam, hermite, make_bridge_model
+from vbi.bridge.beam import build_beam, hermite, make_bridge_model, shape_at
 from vbi.system import build_system
 
 
@@ -162,19 +162,23 @@ def test_bridge_presets_frequencies_against_the_exact_beam(preset):
 @pytest.mark.parametrize("bridge", ["thesis_25m", "continuous_3span"])
 def test_run_deck_table_holds_the_dense_tables_values_on_the_bridge(bridge):
     # a run keeps the Hermite values of the wheels on the bridge only, found element by element
-    # from each wheel's last: the same elements and values as the dense point-wise tables, for
-    # a train's positions, random ones (any order) and the nodes themselves
+    # from each wheel's last: the elements and values of a searchsorted lookup (shape_at), for a
+    # train's positions, random ones (any order) and the nodes themselves; the dense point-wise
+    # tables hold the same values, zero off the bridge
     s = build_system(vbi.compose([f"bridge={bridge}", "vehicle=train", "vehicle.n_cars=2"]))
     br = s.bridge
     nodes = np.asarray(br.beam.node_x, dtype=float)
     rng = np.random.default_rng(7)
     back_and_forth = np.repeat(np.r_[nodes, nodes[::-1]][:, None], 3, 1)
     for x in (s.geo.x, rng.uniform(-5.0, br.length + 5.0, (400, 5)), back_and_forth):
-        elem, N = br.contact_tables(x)
+        on = (x >= nodes[0]) & (x <= nodes[-1])
+        e_ref, N_ref = shape_at(nodes, x[on])
         elem2, start, N2 = br.deck_table(x)
-        assert np.array_equal(elem2, elem)
-        assert np.array_equal(start, np.r_[0, np.cumsum(np.sum(elem >= 0, axis=1))])
-        assert np.array_equal(N2, N[elem >= 0])
+        assert np.array_equal(elem2[on], e_ref) and np.all(elem2[~on] == -1)
+        assert np.array_equal(start, np.r_[0, np.cumsum(np.sum(on, axis=1))])
+        assert np.array_equal(N2, N_ref)
+        elem, N = br.contact_tables(x)
+        assert np.array_equal(elem, elem2) and np.array_equal(N[on], N_ref) and not np.any(N[~on])
     assert 0.2 < np.mean(s.geo.elem >= 0) < 0.8 and s.geo.N.shape[0] == np.sum(s.geo.elem >= 0)
     # the static deflection is the same from either table
     u_dense = br.static_deflection(*br.contact_tables(s.geo.x), s.static_loads)

@@ -152,13 +152,10 @@ class BridgeModel:
         rigid ground and its shape values are zero.
         """
         x = np.asarray(x, dtype=float)
-        elem = np.full(x.shape, -1, dtype=np.int64)
-        N = np.zeros(x.shape + (3, 4))
-        # compiled, one pass: masks and fancy indexing over (n_t, n_w) arrays were most of the
-        # set-up of a run with a long train
-        deck_tables(np.ascontiguousarray(x).reshape(-1), np.asarray(self.beam.node_x, dtype=float),
-                    elem.reshape(-1), N.reshape(-1, 3, 4))
-        return elem, N
+        elem, _, on_deck = self.deck_table(x.reshape(-1, 1))     # each position a "step" of one wheel
+        N = np.zeros((elem.shape[0], 3, 4))
+        N[elem[:, 0] >= 0] = on_deck
+        return elem.reshape(x.shape), N.reshape(x.shape + (3, 4))
 
     def deck_table(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`contact_tables` for the wheel positions ``x`` (n_t, n_w) of a run, with the
@@ -209,23 +206,9 @@ def hermite_into(out: np.ndarray, i: int, x: float, L: float) -> None:
 
 
 @njit(cache=True)
-def deck_tables(x: np.ndarray, node_x: np.ndarray, elem: np.ndarray, N: np.ndarray) -> None:
-    """Element and Hermite values of every position ``x`` on the deck line with nodes ``node_x``
-    into ``elem`` and ``N`` (left as -1 and 0 off the deck); the last node belongs to the last
-    element."""
-    n_el = node_x.size - 1
-    for i in range(x.size):
-        xi = x[i]
-        if xi >= node_x[0] and xi <= node_x[n_el]:
-            e = min(np.searchsorted(node_x, xi, side="right") - 1, n_el - 1)
-            h = node_x[e + 1] - node_x[e]
-            elem[i] = e
-            hermite_into(N, i, (xi - node_x[e]) / h, h)
-
-
-@njit(cache=True)
 def _deck_slots(x, node_x):
-    """:meth:`BridgeModel.deck_table` of positions ``x`` (n_t, n_w) on the deck line ``node_x``."""
+    """:meth:`BridgeModel.deck_table` of positions ``x`` (n_t, n_w) on the deck line ``node_x``
+    (the last node belongs to the last element)."""
     n_t, n_w = x.shape
     n_el = node_x.size - 1
     elem = np.empty((n_t, n_w), np.int64)
