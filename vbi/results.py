@@ -395,9 +395,13 @@ def across_deck_coords(br) -> dict[str, xr.Variable]:
     }
 
 
-def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Dataset:
-    """Build the result dataset of one run."""
+def to_dataset(system: System, h: Histories, attrs: dict | None = None,
+               notes: list[str] | None = None) -> xr.Dataset:
+    """Build the result dataset of one run (``notes``: its :func:`validity_notes`, if the caller
+    has them already)."""
     br, veh = system.bridge, system.vehicle
+    if notes is None:
+        notes = validity_notes(system, h)
     arrays = result_arrays(system, h)
     data = {}
     for name, arr in arrays.items():
@@ -432,7 +436,7 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None) -> xr.Da
         "time_last_axle_leaves": system.t_exit,
         "acceleration": float(system.accelerations[0]),
         "contact_law": veh.contact.law,
-        "validity": " ".join(validity_notes(system, h)) or "within the models' validity",
+        "validity": " ".join(notes) or "within the models' validity",
         **br.info,
         **(attrs or {}),
     })

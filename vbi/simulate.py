@@ -31,13 +31,14 @@ def simulate(cfg: DictConfig | dict) -> xr.Dataset:
     """
     cfg = plain(cfg)
     system, hist = run(cfg)
-    for note in validity_notes(system, hist):
+    notes = validity_notes(system, hist)
+    for note in notes:
         logging.getLogger("vbi").warning("outside the model's validity: %s", note)
     return to_dataset(system, hist, {
         "solver": cfg["solver"]["name"],
         "config": json.dumps(cfg),       # the resolved configuration (JSON: cheap to write)
         "vbi_version": __version__,
-    })
+    }, notes)
 
 
 def run(cfg: dict) -> tuple[System, Histories]:
