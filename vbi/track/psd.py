@@ -56,7 +56,6 @@ import operator
 from functools import lru_cache
 
 import numpy as np
-from scipy import integrate
 
 from ..validate import ConfigError, Node
 from . import GridProfile, readonly
@@ -218,6 +217,8 @@ def band_variance(track_class: int | str, omega_l: float = OMEGA_L, omega_u: flo
     float
         Band variance of the one-sided PSD in m^2.
     """
+    from scipy import integrate  # a reference check: importing it costs a run 0.15 s
+
     cls = _check_class(track_class, family)
     lo, hi = _check_band(omega_l, omega_u)
     p = FAMILIES[family][cls]
