@@ -125,3 +125,37 @@ def test_readme_notebook_idioms_run(span_study):
     assert float(ns["worst"].daf) == float(st.daf.max())
     assert ns["history"].shape == (st.sizes["time"],) and np.isfinite(ns["history"][0])
     assert list(ns["table"].columns) == ["daf"] and len(ns["table"]) == 6
+
+
+TRACK_STUDY = """\
+# @package _global_
+defaults:
+  - override /vehicle: sprung_mass
+study:
+  design: grid
+  factors:
+    speed_kmh: {key: speed_kmh, levels: [100.0, 200.0]}
+    track_quality: {key: track, levels: [class4, smooth]}
+  outputs: [peak_midspan_displacement]
+  report: false
+"""
+
+
+def test_preset_levels_are_resolved_once_with_the_spec(studies, monkeypatch):
+    from vbi.config import preset
+    from vbi.study import spec as spec_module
+
+    spec = load_study(compose_study(studies("tracks", TRACK_STUDY)))
+    assert set(spec.presets) == {"track=class4", "track=smooth"}
+    assert spec.presets["track=class4"] == preset("track", "class4")
+    speed, quality = spec.factors
+
+    # a worker applies the levels from the spec: composing a preset there would fail here
+    def no_compose(group, name):
+        raise AssertionError(f"composed {group}={name} for a sample")
+    monkeypatch.setattr(spec_module, "preset", no_compose)
+    cfg = spec.sample_config({speed: 200.0, quality: "class4"})
+    assert cfg["speed_kmh"] == 200.0 and cfg["track"] == preset("track", "class4")
+    cfg["track"]["irregularity_class"] = 6                        # a sample's copy, not the spec's
+    assert spec.presets["track=class4"]["irregularity_class"] == 4
+    assert spec.sample_config({speed: 100.0, quality: "smooth"})["track"] == preset("track", "smooth")

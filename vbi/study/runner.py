@@ -29,7 +29,7 @@ from .cluster import dask_client
 from .design import sample as design_sample
 from .realizations import QUANTILE_METHOD, STATISTICS, STD_DDOF, realization_config, seed_keys, statistics, stats_name
 from .sensitivity import analyze, convergence_table
-from .spec import ERROR_CHARS, StudySpec, apply_values, output_meta, python_model
+from .spec import ERROR_CHARS, StudySpec, output_meta, python_model
 from .store import (
     DONE,
     FAILED,
@@ -76,7 +76,7 @@ class _Evaluator:
             return {k: np.asarray(res[k], dtype=float) for k in spec.outputs}
         from ..simulate import run
 
-        cfg = apply_values(spec.base, values)
+        cfg = spec.sample_config(values)
         mapped = {mapped_name(f): np.asarray(float(get(cfg, f.key))) for f in spec.factors if f.group is not None}
         if spec.realizations == 1:
             system, hist = run(cfg)
@@ -200,7 +200,7 @@ def history_grid(spec: StudySpec, X: np.ndarray) -> np.ndarray | None:
     cols = factor_columns(spec, X)
     t_max = 0.0
     for i in range(X.shape[0]):
-        cfg = apply_values(spec.base, {f: cols[f.name][i] for f in spec.factors})
+        cfg = spec.sample_config({f: cols[f.name][i] for f in spec.factors})
         t_max = max(t_max, run_duration(cfg))
     return spec.history_dt * np.arange(int(np.ceil(t_max / spec.history_dt)) + 1)
 

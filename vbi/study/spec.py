@@ -211,6 +211,13 @@ class StudySpec:
     realizations: int = 1           # track realizations per sample (realizations.py)
     statistic: str = DEFAULT_STATISTIC
     quantile: float = DEFAULT_QUANTILE
+    # "group=name" -> the resolved content of each preset a factor's levels name: composed once
+    # here, so that workers apply levels without starting Hydra (0.2 s per preset and worker)
+    presets: dict = field(default_factory=dict)
+
+    def sample_config(self, values: dict[Factor, Any]) -> dict:
+        """The run configuration of one sample (see :func:`apply_values`)."""
+        return apply_values(self.base, values, self.presets)
 
     @property
     def n_samples(self) -> int:
@@ -358,7 +365,9 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         connect_timeout=float(st.get("connect_timeout", 10.0)), write_from=write_from,
         progress=bool(st.get("progress", True)), sensitivity=bool(st.get("sensitivity", True)),
         report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names,
-        verify=bool(st.get("verify", False)), realizations=realizations, statistic=statistic, quantile=quantile)
+        verify=bool(st.get("verify", False)), realizations=realizations, statistic=statistic, quantile=quantile,
+        presets={f"{f.key}={lv}": preset(f.key, str(lv)) for f in factors if model == "vbi" and f.key in GROUPS
+                 for lv in f.levels})
 
 
 RESERVED = ("sample", "time", "wheel", "car", "dof", "dof_units", "order", "parameter", "status", "error",
@@ -610,16 +619,19 @@ def _check_store_size(n: int, n_factors: int, outputs, histories, history_dt: fl
                    "histories or a coarser study.history_dt, or raise study.max_store_gb")
 
 
-def apply_values(base: dict, values: dict[Factor, Any]) -> dict:
+def apply_values(base: dict, values: dict[Factor, Any], presets: dict | None = None) -> dict:
     """The run configuration of one sample: presets first, then keys (values are final, i.e.
-    relative factors already multiplied; a list-valued level may come as its stored label)."""
+    relative factors already multiplied; a list-valued level may come as its stored label).
+    ``presets``: resolved preset contents by ``"group=name"`` (:attr:`StudySpec.presets`); others
+    are composed."""
     cfg = json.loads(json.dumps(base))
     # presets first, then keys, then the dimensionless groups (each solved with the others held)
     for f, v in sorted(values.items(), key=lambda kv: (kv[0].group is not None, kv[0].key not in GROUPS)):
         if f.group is not None:
             solve_key(cfg, f.group, f.key, float(v))
         elif f.key in GROUPS:
-            cfg[f.key] = copy.deepcopy(preset(f.key, str(v)))
+            content = (presets or {}).get(f"{f.key}={v}")
+            cfg[f.key] = copy.deepcopy(preset(f.key, str(v)) if content is None else content)
         else:
             put(cfg, f.key, f.config_value(v))
     return cfg
