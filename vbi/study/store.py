@@ -57,7 +57,6 @@ from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import dask.array as da
 import numpy as np
 import xarray as xr
 import zarr
@@ -155,6 +154,8 @@ def mapped_name(f) -> str:
 
 def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Dataset:
     """The full study dataset with lazy (never computed) output arrays."""
+    import dask.array as da  # here, not in the workers: it is a fifth of their start
+
     n, b = X.shape[0], spec.batch_size
     cols = factor_columns(spec, X)
     data = {}
@@ -292,6 +293,8 @@ def render_template(ds: xr.Dataset, batch: int) -> dict[str, bytes]:
     ds.to_zarr(mem, mode="w-", compute=False, consolidated=True, zarr_format=ZARR_FORMAT,
                encoding=encoding(ds, batch))
     files = {k: v.to_bytes() if hasattr(v, "to_bytes") else bytes(v) for k, v in mem.items()}
+    import dask.array as da
+
     lazy = [name for name, var in ds.data_vars.items() if isinstance(var.data, da.Array)]
     chunks = {name: _chunk_pattern(name, ds[name].ndim,
                                    json.loads(files[f"{name}/.zarray"]).get("dimension_separator", "."))
