@@ -158,6 +158,45 @@ def test_evaluate_shapes_and_scalars(profiles):
     assert float(p.evaluate(-1e-20)[0]) == pytest.approx(p.r[0], abs=1e-12)
 
 
+def _quintic_hermite_r(p, x: np.ndarray) -> np.ndarray:
+    """r(x) of the grid's quintic Hermite interpolant, from its basis functions (independent of
+    the compiled evaluation)."""
+    m = p.r.size
+    h = p.period / m
+    u = np.mod(x, p.period) / h
+    i = np.minimum(np.floor(u).astype(int), m - 1)
+    t = u - i
+    j = (i + 1) % m
+    basis = (1 - 10 * t**3 + 15 * t**4 - 6 * t**5, t - 6 * t**3 + 8 * t**4 - 3 * t**5,
+             (t**2 - 3 * t**3 + 3 * t**4 - t**5) / 2, 10 * t**3 - 15 * t**4 + 6 * t**5,
+             -4 * t**3 + 7 * t**4 - 3 * t**5, (t**3 - 2 * t**4 + t**5) / 2)
+    values = (p.r[i], h * p.dr[i], h * h * p.ddr[i], p.r[j], h * p.dr[j], h * h * p.ddr[j])
+    return sum(b * v for b, v in zip(basis, values))
+
+
+def test_evaluation_does_not_depend_on_earlier_runs(profiles):
+    # the profile keeps the polynomials of the cells earlier runs crossed: whatever came before
+    # (a window inside, below, across the period's end, several periods, non-finite positions),
+    # each run's values are those of a profile that has evaluated nothing yet
+    import dataclasses
+
+    p = dataclasses.replace(profiles[5], _cells={})
+    rng = np.random.default_rng(11)
+    runs = [rng.uniform(0.0, 60.0, 400), rng.uniform(10.0, 20.0, 50), np.r_[-0.1, 60.2, rng.uniform(0, 60, 9)],
+            rng.uniform(-30.0, 5.0, 300),
+            p.period + rng.uniform(-4.0, 4.0, 200), rng.uniform(-2.5 * p.period, 2.5 * p.period, 2000),
+            np.array([np.nan, 7.5, np.inf, -np.inf]), rng.uniform(-40.0, 70.0, 300)]
+    for x in runs:
+        got = p.table(x)
+        fresh = dataclasses.replace(p, _cells={}).table(x)
+        np.testing.assert_allclose(got, fresh, rtol=0, atol=1e-12 * _rms(p.ddr), equal_nan=True)
+        finite = np.isfinite(x)
+        assert np.isnan(got[~finite]).all()
+        np.testing.assert_allclose(got[finite, 0], _quintic_hermite_r(p, x[finite]), rtol=0,
+                                   atol=1e-12 * _rms(p.r))
+    assert p._cells["cells"][1].shape[0] == p.r.size      # grown to a whole period, no more
+
+
 def test_periodicity(profiles):
     p = profiles[4]
     x = np.random.default_rng(3).uniform(-100.0, 300.0, 500)
