@@ -44,9 +44,12 @@ Fast evaluation
 One period of ``r``, ``r'`` and ``r''`` is built on a uniform grid of
 ``n_grid`` points (default ``2**18``, spacing about 6.8 mm, about 74 points per
 shortest 0.5 m wavelength) with :func:`numpy.fft.irfft`, then evaluated at any
-real ``x`` (negative included) by periodic wrapping and linear interpolation
-(:meth:`GridProfile.evaluate`).  :func:`generate_profile` is memoised and returns
-read-only arrays; a cached profile needs about 8 MB per entry (up to 16 entries).
+real ``x`` (negative included) by periodic wrapping and the quintic Hermite
+interpolant of ``r, r', r''`` (:meth:`GridProfile.evaluate`), whose polynomials the
+profile keeps for the grid cells that runs have crossed.  :func:`generate_profile` is
+memoised and returns read-only arrays; a cached profile needs about 8 MB per entry (up
+to 16 entries), plus 48 bytes per crossed cell (0.3 MB for a run over a 25 m bridge, at
+most 12.6 MB for a whole period).
 """
 
 from __future__ import annotations
