@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_study import _spec
+from test_study import GRID_STUDY, _spec
 
 import vbi
 from vbi import ConfigError
@@ -127,35 +127,23 @@ def test_readme_notebook_idioms_run(span_study):
     assert list(ns["table"].columns) == ["daf"] and len(ns["table"]) == 6
 
 
-TRACK_STUDY = """\
-# @package _global_
-defaults:
-  - override /vehicle: sprung_mass
-study:
-  design: grid
-  factors:
-    speed_kmh: {key: speed_kmh, levels: [100.0, 200.0]}
-    track_quality: {key: track, levels: [class4, smooth]}
-  outputs: [peak_midspan_displacement]
-  report: false
-"""
-
 
 def test_preset_levels_are_resolved_once_with_the_spec(studies, monkeypatch):
     from vbi.config import preset
     from vbi.study import spec as spec_module
 
-    spec = load_study(compose_study(studies("tracks", TRACK_STUDY)))
-    assert set(spec.presets) == {"track=class4", "track=smooth"}
-    assert spec.presets["track=class4"] == preset("track", "class4")
-    speed, quality = spec.factors
+    spec = load_study(compose_study(studies("grid", GRID_STUDY)))
+    assert set(spec.presets) == {"solver=coupled", "solver=lagrange"}
+    assert spec.presets["solver=coupled"] == preset("solver", "coupled")
+    speed, solver, stiffness = spec.factors
 
     # a worker applies the levels from the spec: composing a preset there would fail here
     def no_compose(group, name):
         raise AssertionError(f"composed {group}={name} for a sample")
     monkeypatch.setattr(spec_module, "preset", no_compose)
-    cfg = spec.sample_config({speed: 200.0, quality: "class4"})
-    assert cfg["speed_kmh"] == 200.0 and cfg["track"] == preset("track", "class4")
-    cfg["track"]["irregularity_class"] = 6                        # a sample's copy, not the spec's
-    assert spec.presets["track=class4"]["irregularity_class"] == 4
-    assert spec.sample_config({speed: 100.0, quality: "smooth"})["track"] == preset("track", "smooth")
+    cfg = spec.sample_config({speed: 200.0, solver: "coupled", stiffness: 1.0e6})
+    assert cfg["speed_kmh"] == 200.0 and cfg["vehicle"]["stiffness"] == 1.0e6
+    assert cfg["solver"] == preset("solver", "coupled")
+    cfg["solver"]["name"] = "embs"                                 # a sample's copy, not the spec's
+    assert spec.presets["solver=coupled"]["name"] == "coupled"
+    assert spec.sample_config({solver: "lagrange"})["solver"] == preset("solver", "lagrange")

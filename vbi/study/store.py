@@ -289,12 +289,12 @@ def _is_metadata(key: str) -> bool:
 def render_template(ds: xr.Dataset, batch: int) -> dict[str, bytes]:
     """Every file of the store's template, with its record (``.manifest/template.json``),
     rendered in memory: creating and repairing a store write the same bytes."""
+    import dask.array as da
+
     mem: dict = {}
     ds.to_zarr(mem, mode="w-", compute=False, consolidated=True, zarr_format=ZARR_FORMAT,
                encoding=encoding(ds, batch))
     files = {k: v.to_bytes() if hasattr(v, "to_bytes") else bytes(v) for k, v in mem.items()}
-    import dask.array as da
-
     lazy = [name for name, var in ds.data_vars.items() if isinstance(var.data, da.Array)]
     chunks = {name: _chunk_pattern(name, ds[name].ndim,
                                    json.loads(files[f"{name}/.zarray"]).get("dimension_separator", "."))

@@ -131,8 +131,9 @@ def _cell_polynomials(r_grid, dr_grid, ddr_grid, period, c_lo, n_c):
 
 @njit(cache=True, fastmath=LOOP_MATH)
 def _horner(x, poly, c_lo, m, inv_h, out):
-    """(r, r', r'') at ``x`` into ``out`` (n, 3) from the cell polynomials ``poly`` of cells
-    ``c_lo``... (see :func:`_cell_polynomials`; all ``m`` cells of a period if there are ``m``)."""
+    """(r, r', r'') at ``x`` into ``out`` (n, 3) from the polynomials ``poly`` of the cells
+    ``c_lo`` to ``c_lo + len(poly) - 1`` (:func:`_cell_polynomials`), which hold every position's
+    cell, or of all ``m`` cells of a period; ``inv_h`` = m / period."""
     n_c = poly.shape[0]
     inv_h2 = inv_h * inv_h
     for k in range(x.size):
