@@ -91,6 +91,9 @@ def test_rigid_contact_reports_tension_as_contact_loss(run, caplog):
     ds = run("vehicle=rail_car_10dof", "speed_kmh=300", "track=fra4")
     assert float(ds.min_contact_force) < 0
     assert float(ds.max_unloading_ratio) > 1                 # tension: more than fully unloaded
+    # the peaks are the history's, exactly (they are taken from each wheel's smallest force)
+    np.testing.assert_array_equal(ds.peak_unloading_ratio.values, ds.unloading_ratio.values.max(axis=0))
+    assert float(ds.max_unloading_ratio) == float(ds.unloading_ratio.max())
     assert float(ds.contact_loss_time) > 0
     assert ds.attrs["contact_law"] == "rigid"
     # a wheel pulling the rail is outside the model: the result says so, with the numbers

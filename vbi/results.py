@@ -213,6 +213,13 @@ class _Derived:
         return out
 
     @cached_property
+    def peak_unloading(self) -> np.ndarray:
+        # from each wheel's smallest force: (Q0 - Q) / Q0 falls as Q grows, in floating point as
+        # well, so this is the column maximum of `unloading` exactly, without the (n_t, n_w) array
+        q0 = self.s.static_loads
+        return (q0 - np.min(self.h.lam, axis=0)) / np.where(q0 > 0, q0, np.nan)
+
+    @cached_property
     def loss(self) -> np.ndarray:
         return self.h.lam <= 0.0
 
@@ -303,10 +310,10 @@ _VALUES = {
     "peak_contact_force": lambda r: float(np.max(r.h.lam)) if r.h.lam.size else np.nan,
     "min_contact_force": lambda r: float(np.min(r.h.lam)) if r.h.lam.size else np.nan,
     "unloading_ratio": lambda r: r.unloading,
-    "peak_unloading_ratio": lambda r: np.max(r.unloading, axis=0),
+    "peak_unloading_ratio": lambda r: r.peak_unloading,
     "contact_loss_share": lambda r: np.count_nonzero(r.loss, axis=0) / r.n_t,
     "longest_contact_loss": lambda r: r.longest,
-    "max_unloading_ratio": lambda r: float(np.max(r.unloading)) if r.unloading.size else np.nan,
+    "max_unloading_ratio": lambda r: float(np.max(r.peak_unloading)) if r.h.lam.size else np.nan,
     "contact_loss_time": lambda r: float(np.max(r.longest)) if r.longest.size else 0.0,
     "irregularity_rms": lambda r: float(np.sqrt(r.s.profile.variance)),
     "bridge_frequency": lambda r: r.br.freqs[:6],
