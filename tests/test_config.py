@@ -123,3 +123,5 @@ def test_vbi_run_writes_result_nc(cli, tmp_path):
     same = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200", "solver=lagrange"]))
     np.testing.assert_array_equal(ds.midspan_displacement.values, same.midspan_displacement.values)
     assert ds.midspan_displacement.attrs["units"] == "m"
+    # written by the netCDF4 library, read by h5netcdf (vbi-collect's engine): the run's dataset
+    xr.testing.assert_identical(ds.load(), same)

@@ -138,7 +138,9 @@ def _run(cfg: DictConfig) -> None:
             ds = simulate(cfg)
             tmp = temporary(out)
             try:
-                ds.to_netcdf(tmp, engine="h5netcdf")
+                # the netCDF4 library writes a run's 80 variables in 40 ms, h5netcdf in 160 ms (it
+                # looks up every dimension scale afresh for each variable): a multirun's jobs
+                ds.to_netcdf(tmp, engine="netcdf4")
                 os.replace(tmp, out)
             finally:
                 tmp.unlink(missing_ok=True)     # gone already after a successful replace
