@@ -138,7 +138,7 @@ def _run(cfg: DictConfig) -> None:
             ds = simulate(cfg)
             tmp = temporary(out)
             try:
-                # the netCDF4 library writes a run's 80 variables in 40 ms, h5netcdf in 160 ms (it
+                # the netCDF4 library writes a run's 68 variables in 40 ms, h5netcdf in 160 ms (it
                 # looks up every dimension scale afresh for each variable): a multirun's jobs
                 ds.to_netcdf(tmp, engine="netcdf4")
                 os.replace(tmp, out)
