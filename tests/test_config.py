@@ -125,3 +125,51 @@ def test_vbi_run_writes_result_nc(cli, tmp_path):
     assert ds.midspan_displacement.attrs["units"] == "m"
     # written by the netCDF4 library, read by h5netcdf (vbi-collect's engine): the run's dataset
     xr.testing.assert_identical(ds.load(), same)
+
+
+def test_the_jobs_of_a_sweep_are_checked_from_one_composition(monkeypatch):
+    from vbi import cli, system
+
+    composed, checked = [], []
+    real_compose, real_validate = cli.compose, system.validate
+    monkeypatch.setattr(cli, "compose", lambda ov: composed.append(list(ov)) or real_compose(ov))
+    monkeypatch.setattr(system, "validate", lambda cfg: checked.append(cfg) or real_validate(cfg))
+    argv = ["-m", "vehicle=rail_car_10dof", "speed_kmh=100,150,212.5", "vehicle.body_mass=30000,40000.5",
+            "vehicle.contact=rigid,linear"]
+    jobs = cli.job_overrides(argv)
+    checks = cli._RunChecks()
+    for job in jobs:
+        checks(job)
+    assert len(jobs) == 5 and len(composed) == 1
+    # each job checked on the configuration its own composition gives (speed_kmh typed float)
+    for job, cfg in zip(jobs, checked):
+        assert cfg == system.plain(real_compose(job)), job
+    # another preset, a null or another kind of value is composed as Hydra would
+    other = ["vehicle=sprung_mass", "speed_kmh=100"]
+    composed.clear()
+    checks(other)
+    assert composed == [other]
+    for value in ("null", "heavy"):
+        job = ["vehicle=rail_car_10dof", "speed_kmh=100", f"vehicle.body_mass={value}", "vehicle.contact=rigid"]
+        composed.clear()
+        with pytest.raises(ConfigError, match="vehicle.body_mass"):
+            checks(job)
+        assert composed == [job]
+
+
+def test_a_bad_value_later_in_a_sweep_reads_as_its_own_composition():
+    from vbi import cli
+    from vbi.system import validate
+
+    for good, bad in ((["speed_kmh=100"], ["speed_kmh=-5"]),
+                      (["vehicle=rail_car_10dof", "vehicle.body_mass=30000"],
+                       ["vehicle=rail_car_10dof", "vehicle.body_mass=-1"]),
+                      (["vehicle=rail_car_10dof", "vehicle.contact=rigid"],
+                       ["vehicle=rail_car_10dof", "vehicle.contact=hertzz"])):
+        with pytest.raises(ConfigError) as direct:
+            validate(vbi.compose(bad))
+        checks = cli._RunChecks()
+        checks(good)
+        with pytest.raises(ConfigError) as swept:
+            checks(bad)
+        assert str(swept.value) == str(direct.value)

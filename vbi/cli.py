@@ -1,17 +1,18 @@
 """Command-line entry points: thin Hydra apps (``vbi-run``, ``vbi-study``) and ``vbi-report``.
 
 Before Hydra starts an app (and creates its run dir), the command line is composed and
-validated exactly as :func:`vbi.compose` does it, for every job of a multirun: a user error
-exits with status 2 and one message, and writes nothing.  An error found while running (an
+validated as :func:`vbi.compose` does it, for every job of a multirun: a user error exits with
+status 2 and one message, and writes nothing.  An error found while running (an
 unstable state) also exits 2 and removes what Hydra wrote into a run dir that holds no result.
 """
 from __future__ import annotations
 
+import json
 import logging
 import os
 import sys
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
@@ -19,7 +20,7 @@ from omegaconf import DictConfig
 
 from .config import CONF_PATH, compose
 from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
-from .validate import ConfigError
+from .validate import ConfigError, get, has, put
 
 USER_ERRORS = (ConfigError, FloatingPointError)
 # Hydra prints these itself and starts no app
@@ -121,10 +122,73 @@ def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) 
 
 
 # -------------------------------------------------------------------------------- vbi-run
-def _check_run(overrides: list[str]) -> None:
-    from .system import validate
+# top-level keys that the run schema types as floats (Hydra composes speed_kmh=10 to 10.0)
+_SCHEMA_FLOATS = ("speed_kmh", "acceleration", "start_x")
 
-    validate(compose(overrides))
+
+class _RunChecks:
+    """``validate(compose(job))`` for the jobs of one command line, with fewer compositions.
+
+    A job that differs from an earlier one only in the values of keys that job has (a sweep
+    ``speed_kmh=100,150,...``), each new value of the same kind as the one it replaces, is
+    checked from that job's composition with the values put in: one Hydra composition (60 ms)
+    per set of presets and keys, not one per job.  Anything else (a preset, an added or deleted
+    key, an interpolation, a null or another kind of value) is composed as Hydra would.
+    """
+
+    def __init__(self) -> None:
+        self.composed: dict[tuple, dict] = {}
+
+    def __call__(self, overrides: list[str]) -> None:
+        from .system import plain, validate
+
+        split = _plain_values(overrides)
+        base = self.composed.get(split[0]) if split is not None else None
+        if base is not None:
+            cfg = json.loads(json.dumps(base))
+            if all(_replace_same_kind(cfg, key, value) for key, value in split[1]):
+                validate(cfg)
+                return
+        cfg = plain(compose(overrides))
+        if split is not None:
+            self.composed.setdefault(split[0], json.loads(json.dumps(cfg)))
+        validate(cfg)
+
+
+def _plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] | None:
+    """The overrides' shape (each override, the value left out of plain values of keys) and
+    their plain values ``(key, value)``; None if Hydra cannot parse them."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.override_parser.types import OverrideType
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except Exception:  # noqa: BLE001 - the composition reports it
+        return None
+    shape, values = [], []
+    for o in parsed:
+        key = o.key_or_group
+        value = o.value() if not o.is_sweep_override() else None
+        if (o.type == OverrideType.CHANGE and o.package is None and ("." in key or key in _SCHEMA_FLOATS)
+                and isinstance(value, (bool, int, float, str)) and not (isinstance(value, str) and "${" in value)):
+            shape.append(f"{key}=")
+            values.append((key, value))
+        else:
+            shape.append(o.input_line)
+    return tuple(shape), values
+
+
+def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
+    """Put ``value`` at an existing ``key`` if the value there is of the same kind (a number,
+    a string or a bool) as Hydra would keep it; False (nothing put) otherwise."""
+    def kind(v: Any) -> str | None:
+        return "bool" if isinstance(v, bool) else "number" if isinstance(v, (int, float)) else \
+            "str" if isinstance(v, str) else None
+    old = get(cfg, key) if has(cfg, key) else None
+    if old is None or kind(old) is None or kind(old) != kind(value):
+        return False
+    put(cfg, key, float(value) if key in _SCHEMA_FLOATS else value)
+    return True
 
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
@@ -152,7 +216,7 @@ def _run(cfg: DictConfig) -> None:
 
 def run() -> None:
     """``vbi-run``: simulate one configuration and write ``result.nc`` in the Hydra run dir."""
-    _check_first("vbi-run", _check_run, sys.argv[1:])
+    _check_first("vbi-run", _RunChecks(), sys.argv[1:])
     _run()
 
 
