@@ -36,6 +36,9 @@ from .results import VARIABLES, resample
 RESULT_NAME = "result.nc"
 DEFAULT_OUT = "collected.nc"
 ENGINE = "h5netcdf"
+# reads a run's 68 variables in 20 ms, h5netcdf in 170 ms; a file it cannot open is opened again
+# with h5netcdf, whose HDF5 errors say what is wrong with it (truncated, damaged, foreign)
+FAST_ENGINE = "netcdf4"
 
 # a guard against a history_dt typo filling the memory (10 M samples = 80 MB per run and variable)
 _MAX_HISTORY_SAMPLES = 10_000_000
@@ -77,10 +80,17 @@ def open_netcdf(path: str | Path, load: bool = False) -> xr.Dataset:
         raise ResultError(path, f"cannot be read ({exc.strerror or exc})") from None
     if size == 0:
         raise ResultError(path, "empty file (0 bytes), not a netCDF file")
-    try:
-        ds = xr.open_dataset(path, engine=ENGINE)
-    except Exception as exc:  # noqa: BLE001 - h5py / h5netcdf raise OSError, ValueError, KeyError ...
-        raise ResultError(path, _unreadable(head, exc)) from None
+    ds = None
+    if head.startswith(_HDF5_SIGNATURE):      # the netCDF library would also read netCDF-3 files
+        try:
+            ds = xr.open_dataset(path, engine=FAST_ENGINE)
+        except Exception:  # noqa: BLE001, S110 - it says little more than "HDF error": h5py below
+            pass
+    if ds is None:
+        try:
+            ds = xr.open_dataset(path, engine=ENGINE)
+        except Exception as exc:  # noqa: BLE001 - h5py / h5netcdf raise OSError, ValueError, KeyError ...
+            raise ResultError(path, _unreadable(head, exc)) from None
     if load:
         with ds:
             _load(ds, path)
