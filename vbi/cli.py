@@ -193,6 +193,8 @@ def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
 def _run(cfg: DictConfig) -> None:
+    import dask
+
     from .simulate import simulate
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -203,8 +205,11 @@ def _run(cfg: DictConfig) -> None:
             tmp = temporary(out)
             try:
                 # the netCDF4 library writes a run's 68 variables in 40 ms, h5netcdf in 160 ms (it
-                # looks up every dimension scale afresh for each variable): a multirun's jobs
-                ds.to_netcdf(tmp, engine="netcdf4")
+                # looks up every dimension scale afresh for each variable): a multirun's jobs.  The
+                # synchronous scheduler: in a Dask worker (hydra/launcher=dask) xarray would take a
+                # cluster-wide lock through the scheduler for every variable, 0.45 s a run
+                with dask.config.set(scheduler="synchronous"):
+                    ds.to_netcdf(tmp, engine="netcdf4")
                 os.replace(tmp, out)
             finally:
                 tmp.unlink(missing_ok=True)     # gone already after a successful replace
