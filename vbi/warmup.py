@@ -14,8 +14,8 @@ log = logging.getLogger("vbi")
 # a short run of every solver on a small bridge compiles the same kernel signatures as any run
 WARMUP_RUN = ["vehicle=rail_car_10dof", "bridge.spans=[10.0]", "speed_kmh=300", "solver.free_vibration_s=0.05"]
 # (the contact-spring loops of lagrange and coupled are separate kernels: a Hertz run compiles them;
-# a train compiles lagrange's reordering of a train's histories)
-WARMUPS = {"lagrange": [[], ["vehicle.contact=hertz"], ["vehicle=train", "vehicle.n_cars=2"]],
+# a train compiles lagrange's reordering of a train's histories; a PSD track the profile's kernels)
+WARMUPS = {"lagrange": [[], ["vehicle.contact=hertz"], ["vehicle=train", "vehicle.n_cars=2"], ["track=class4"]],
            "coupled": [[], ["vehicle.contact=hertz"]], "embs": [[]],
            "asymptotic": [[]], "moving_load": [["vehicle=moving_force"]]}
 
