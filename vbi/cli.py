@@ -18,9 +18,9 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from .config import CONF_PATH, compose
+from .config import CONF_PATH, SCHEMA_FLOATS, compose
 from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
-from .validate import ConfigError, get, has, put
+from .validate import ConfigError, get, put
 
 USER_ERRORS = (ConfigError, FloatingPointError)
 # Hydra prints these itself and starts no app
@@ -122,10 +122,6 @@ def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) 
 
 
 # -------------------------------------------------------------------------------- vbi-run
-# top-level keys that the run schema types as floats (Hydra composes speed_kmh=10 to 10.0)
-_SCHEMA_FLOATS = ("speed_kmh", "acceleration", "start_x")
-
-
 class _RunChecks:
     """``validate(compose(job))`` for the jobs of one command line, with fewer compositions.
 
@@ -169,7 +165,7 @@ def _plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] |
     for o in parsed:
         key = o.key_or_group
         value = o.value() if not o.is_sweep_override() else None
-        if (o.type == OverrideType.CHANGE and o.package is None and ("." in key or key in _SCHEMA_FLOATS)
+        if (o.type == OverrideType.CHANGE and o.package is None and ("." in key or key in SCHEMA_FLOATS)
                 and isinstance(value, (bool, int, float, str)) and not (isinstance(value, str) and "${" in value)):
             shape.append(f"{key}=")
             values.append((key, value))
@@ -184,17 +180,15 @@ def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
     def kind(v: Any) -> str | None:
         return "bool" if isinstance(v, bool) else "number" if isinstance(v, (int, float)) else \
             "str" if isinstance(v, str) else None
-    old = get(cfg, key) if has(cfg, key) else None
+    old = get(cfg, key)             # None if absent or null
     if old is None or kind(old) is None or kind(old) != kind(value):
         return False
-    put(cfg, key, float(value) if key in _SCHEMA_FLOATS else value)
+    put(cfg, key, float(value) if key in SCHEMA_FLOATS else value)
     return True
 
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
 def _run(cfg: DictConfig) -> None:
-    import dask
-
     from .simulate import simulate
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -204,12 +198,14 @@ def _run(cfg: DictConfig) -> None:
             ds = simulate(cfg)
             tmp = temporary(out)
             try:
-                # the netCDF4 library writes a run's 68 variables in 40 ms, h5netcdf in 160 ms (it
-                # looks up every dimension scale afresh for each variable): a multirun's jobs.  The
-                # synchronous scheduler: in a Dask worker (hydra/launcher=dask) xarray would take a
-                # cluster-wide lock through the scheduler for every variable, 0.45 s a run
+                import dask
+
+                from .collect import FAST_ENGINE  # here, after the run: it imports xarray
+
+                # the synchronous scheduler: in a Dask worker (hydra/launcher=dask) xarray would take
+                # a cluster-wide lock through the scheduler for every variable, 0.45 s a run
                 with dask.config.set(scheduler="synchronous"):
-                    ds.to_netcdf(tmp, engine="netcdf4")
+                    ds.to_netcdf(tmp, engine=FAST_ENGINE)
                 os.replace(tmp, out)
             finally:
                 tmp.unlink(missing_ok=True)     # gone already after a successful replace

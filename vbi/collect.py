@@ -36,8 +36,9 @@ from .results import VARIABLES, resample
 RESULT_NAME = "result.nc"
 DEFAULT_OUT = "collected.nc"
 ENGINE = "h5netcdf"
-# reads a run's 68 variables in 20 ms, h5netcdf in 170 ms; a file it cannot open is opened again
-# with h5netcdf, whose HDF5 errors say what is wrong with it (truncated, damaged, foreign)
+# writes (vbi-run) a run's 68 variables in 40 ms and reads them in 20 ms, h5netcdf in 160 and
+# 170 ms (it looks up every dimension scale again for each variable); a file it cannot open is
+# opened again with h5netcdf, whose HDF5 errors say what is wrong with it (truncated, damaged, foreign)
 FAST_ENGINE = "netcdf4"
 
 # a guard against a history_dt typo filling the memory (10 M samples = 80 MB per run and variable)

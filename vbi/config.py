@@ -38,6 +38,10 @@ class RunSchema:
     solver: Any = None
 
 
+#: the top-level keys the run schema types as floats (Hydra composes ``speed_kmh=10`` to 10.0)
+SCHEMA_FLOATS = tuple(f.name for f in dataclasses.fields(RunSchema) if f.type in (float, "float"))
+
+
 def _register_schema() -> None:
     from hydra.core.config_store import ConfigStore
 
