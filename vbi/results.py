@@ -159,6 +159,13 @@ def _peak(x: np.ndarray) -> float:
     return float(np.maximum(np.max(x), -np.min(x)))
 
 
+def _columns(a: np.ndarray) -> np.ndarray:
+    """The columns of a history (time first) as contiguous rows.  numpy reduces a (n_t, few)
+    array along time row by row, with an inner loop only a few columns long: the transposed
+    copy and a reduction along its rows give the same values 5-10x sooner."""
+    return np.ascontiguousarray(a.T)
+
+
 def _column_peaks(a: np.ndarray) -> np.ndarray:
     """Largest |value| of each column; NaN for a column that is NaN (a quantity the run does not
     have: an order not computed, the deck edges of a 2D beam), without reducing over it: NaN
@@ -166,7 +173,7 @@ def _column_peaks(a: np.ndarray) -> np.ndarray:
     out = np.full(a.shape[1], np.nan)
     have = ~np.isnan(a[0]) if a.shape[0] else np.zeros(a.shape[1], dtype=bool)
     if np.any(have):
-        out[have] = np.max(np.abs(a[:, have]), axis=0)
+        out[have] = np.max(np.abs(_columns(a)[have]), axis=1)
     return out
 
 
@@ -217,7 +224,7 @@ class _Derived:
         # from each wheel's smallest force: (Q0 - Q) / Q0 falls as Q grows, in floating point as
         # well, so this is the column maximum of `unloading` exactly, without the (n_t, n_w) array
         q0 = self.s.static_loads
-        return (q0 - np.min(self.h.lam, axis=0)) / np.where(q0 > 0, q0, np.nan)
+        return (q0 - np.min(_columns(self.h.lam), axis=1)) / np.where(q0 > 0, q0, np.nan)
 
     @cached_property
     def loss(self) -> np.ndarray:
@@ -303,7 +310,7 @@ _VALUES = {
     "peak_midspan_acceleration_unfiltered": lambda r: _peak(r.a_mid),
     "car_body_acceleration": lambda r: r.cars_a,
     "peak_body_acceleration": lambda r: _peak(r.cars_a) if r.cars_a.size else np.nan,
-    "peak_car_body_acceleration": lambda r: np.max(np.abs(r.cars_a), axis=0),
+    "peak_car_body_acceleration": lambda r: np.max(np.abs(_columns(r.cars_a)), axis=1),
     "peak_static_midspan_displacement": lambda r: r.peak_static,
     "daf": lambda r: _peak(r.u_mid) / r.peak_static if r.peak_static > 0 else np.nan,
     "max_contact_gap": lambda r: _peak(r.h.gap) if r.h.gap.size else 0.0,
@@ -311,7 +318,7 @@ _VALUES = {
     "min_contact_force": lambda r: float(np.min(r.h.lam)) if r.h.lam.size else np.nan,
     "unloading_ratio": lambda r: r.unloading,
     "peak_unloading_ratio": lambda r: r.peak_unloading,
-    "contact_loss_share": lambda r: np.count_nonzero(r.loss, axis=0) / r.n_t,
+    "contact_loss_share": lambda r: np.count_nonzero(_columns(r.loss), axis=1) / r.n_t,
     "longest_contact_loss": lambda r: r.longest,
     "max_unloading_ratio": lambda r: float(np.max(r.peak_unloading)) if r.h.lam.size else np.nan,
     "contact_loss_time": lambda r: float(np.max(r.longest)) if r.longest.size else 0.0,
