@@ -260,17 +260,18 @@ class _Derived:
     def a_track(self) -> np.ndarray:
         return self.h.qdd @ self.lat["track_en"].T
 
+    # a 2D beam has no deck edges or torsion: their rows are NaN, and so is every product with them
     @cached_property
     def u_edge(self) -> np.ndarray:
-        return self.h.q @ self.lat["edge"].T
+        return np.full((self.n_t, 2), np.nan) if self.br.w_edge is None else self.h.q @ self.lat["edge"].T
 
     @cached_property
     def a_edge(self) -> np.ndarray:
-        return self.h.qdd @ self.lat["edge_en"].T
+        return np.full((self.n_t, 2), np.nan) if self.br.w_edge_en is None else self.h.qdd @ self.lat["edge_en"].T
 
     @cached_property
     def twist(self) -> np.ndarray:
-        return self.h.q @ self.lat["twist"]
+        return np.full(self.n_t, np.nan) if self.br.twist_out is None else self.h.q @ self.lat["twist"]
 
     @cached_property
     def groups(self) -> dict[str, float]:
