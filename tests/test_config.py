@@ -173,3 +173,44 @@ def test_a_bad_value_later_in_a_sweep_reads_as_its_own_composition():
         with pytest.raises(ConfigError) as swept:
             checks(bad)
         assert str(swept.value) == str(direct.value)
+
+
+def _vbi_sweeper():
+    """vbi-run's sweeper, set up in this process as Hydra sets it up for ``vbi-run -m``."""
+    from hydra import initialize_config_module
+    from hydra._internal.callbacks import Callbacks
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import HydraContext, RunMode
+
+    from hydra_plugins.vbi_sweeper.vbi_sweeper import VbiSweeper
+
+    with initialize_config_module("vbi.conf", version_base="1.3"):
+        hydra_ = GlobalHydra.instance().hydra
+        cfg = hydra_.compose_config("config", overrides=[], run_mode=RunMode.MULTIRUN, with_log_configuration=False)
+        assert cfg.hydra.sweeper._target_.endswith("VbiSweeper")      # vbi-run's default sweeper
+        sweeper = VbiSweeper()
+        sweeper.setup(hydra_context=HydraContext(config_loader=hydra_.config_loader, callbacks=Callbacks()),
+                      task_function=lambda c: None, config=cfg)
+        yield sweeper, hydra_.config_loader, cfg
+
+
+def test_the_sweeper_checks_a_sweep_with_one_composition_per_shape():
+    from hydra.errors import ConfigCompositionException
+
+    for sweeper, loader, cfg in _vbi_sweeper():
+        speeds = [[f"speed_kmh={v}", "vehicle=rail_car_10dof", f"vehicle.body_mass={m}", f"vehicle.contact={c}"]
+                  for v, m, c in ((100, 30000, "rigid"), (150.5, 40000.5, "linear"), (212, 35000, "hertz"))]
+        sweeper.validate_batch_is_legal(speeds)
+        assert sweeper.compositions == 1
+        # another preset, a null, a value of another kind: each composed
+        others = [["speed_kmh=100", "vehicle=sprung_mass"], ["speed_kmh=100", "vehicle.body_mass=null"],
+                  ["speed_kmh=100", "vehicle.body_mass=heavy"]]
+        sweeper.validate_batch_is_legal(speeds + others)
+        assert sweeper.compositions == 1 + 3
+        # a job that does not compose fails the check with Hydra's message, after a good one of its shape
+        for bad in (["speed_kmh=fast"], ["speed_kmh=100", "vehicle.body_mas=1"], ["speed_kmh=100", "vehicle=nope"]):
+            with pytest.raises(ConfigCompositionException) as swept:
+                sweeper.validate_batch_is_legal([["speed_kmh=100"], bad])
+            with pytest.raises(ConfigCompositionException) as direct:
+                loader.load_sweep_config(master_config=cfg, sweep_overrides=bad)
+            assert str(swept.value) == str(direct.value), bad

@@ -138,7 +138,7 @@ class _RunChecks:
     def __call__(self, overrides: list[str]) -> None:
         from .system import plain, validate
 
-        split = _plain_values(overrides)
+        split = plain_values(overrides)
         base = self.composed.get(split[0]) if split is not None else None
         if base is not None:
             cfg = json.loads(json.dumps(base))
@@ -151,9 +151,10 @@ class _RunChecks:
         validate(cfg)
 
 
-def _plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] | None:
-    """The overrides' shape (each override, the value left out of plain values of keys) and
-    their plain values ``(key, value)``; None if Hydra cannot parse them."""
+def plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] | None:
+    """The overrides' shape (each override, the value left out of plain values of the
+    configuration's keys) and those plain values ``(key, value)``; None if Hydra cannot parse
+    them.  Two jobs of one shape differ only in values at the same keys."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.core.override_parser.types import OverrideType
 
@@ -165,7 +166,9 @@ def _plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] |
     for o in parsed:
         key = o.key_or_group
         value = o.value() if not o.is_sweep_override() else None
+        # Hydra's own keys are typed by its schema (integers among them): part of the shape
         if (o.type == OverrideType.CHANGE and o.package is None and ("." in key or key in SCHEMA_FLOATS)
+                and not key.startswith("hydra.")
                 and isinstance(value, (bool, int, float, str)) and not (isinstance(value, str) and "${" in value)):
             shape.append(f"{key}=")
             values.append((key, value))
@@ -174,14 +177,21 @@ def _plain_values(overrides: list[str]) -> tuple[tuple, list[tuple[str, Any]]] |
     return tuple(shape), values
 
 
-def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
-    """Put ``value`` at an existing ``key`` if the value there is of the same kind (a number,
-    a string or a bool) as Hydra would keep it; False (nothing put) otherwise."""
+def same_kind(old: Any, new: Any) -> bool:
+    """Whether a plain value ``new`` is of the kind (a number, a string or a bool) of the
+    composed value ``old`` it replaces, so that Hydra composes it there as it composed ``old``
+    (the run schema's typed keys are floats; the groups' keys are untyped).  False for an
+    absent or null ``old`` (None)."""
     def kind(v: Any) -> str | None:
         return "bool" if isinstance(v, bool) else "number" if isinstance(v, (int, float)) else \
             "str" if isinstance(v, str) else None
-    old = get(cfg, key)             # None if absent or null
-    if old is None or kind(old) is None or kind(old) != kind(value):
+    return old is not None and kind(old) is not None and kind(old) == kind(new)
+
+
+def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
+    """Put ``value`` at an existing ``key`` if it is of the kind of the value there
+    (:func:`same_kind`), as Hydra would keep it; False (nothing put) otherwise."""
+    if not same_kind(get(cfg, key), value):     # get: None if absent or null
         return False
     put(cfg, key, float(value) if key in SCHEMA_FLOATS else value)
     return True

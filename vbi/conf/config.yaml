@@ -5,6 +5,7 @@ defaults:
   - vehicle: sprung_mass
   - track: smooth
   - solver: lagrange
+  - override hydra/sweeper: vbi   # Hydra's basic sweeper, checking a sweep's jobs with fewer compositions
   - _self_
 
 speed_kmh: 100.0          # vehicle speed at the start [km/h]
