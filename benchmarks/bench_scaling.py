@@ -7,7 +7,8 @@ steps (the README's cost tables).  Warm, 2-core machine; each figure is the best
   (``lagrange``, ``coupled``, ``embs``);
 - time steps: the rail car with ``solver.dt`` 1, 1/2, 1/4, 1/8 of the automatic one;
 - a train of 4 rail cars (``vehicle=train vehicle.n_cars=4``) against one car, end to end
-  (target: <= 4x one car).
+  (target: <= 4x one car), in fresh processes with glibc's malloc defaults and with freed memory
+  kept as vbi's own processes keep it (``vbi.allocator``).
 
 Columns: steps, the end-to-end ``vbi.simulate`` time and the solver's own (the compiled loop and
 its set-up), and the solver time per step.  Run: ``.venv/bin/python benchmarks/bench_scaling.py``
@@ -15,6 +16,8 @@ its set-up), and the solver time per step.  Run: ``.venv/bin/python benchmarks/b
 """
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -23,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solver import best_ms  # noqa: E402
 
 import vbi  # noqa: E402
+from vbi.allocator import keep_freed_memory  # noqa: E402
 from vbi.solvers import solve  # noqa: E402
 from vbi.system import build_system, plain  # noqa: E402
 
@@ -73,18 +77,35 @@ def steps() -> None:
 
 
 def train() -> None:
-    print("\nrail_car_10dof at 200 km/h on thesis_25m, end to end (vbi.simulate):")
+    """The train against one car, each setting of glibc's allocator in a fresh process (a process
+    that has freed larger arrays before keeps more memory itself)."""
+    print("\nrail_car_10dof at 200 km/h on thesis_25m, end to end (vbi.simulate), each in a fresh process:")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    for mode in ("defaults", "kept"):
+        out = subprocess.run([sys.executable, __file__, "_train", mode], env=env, capture_output=True, text=True)
+        print(out.stdout.rstrip() or out.stderr[-2000:])
+
+
+def _train(mode: str) -> None:
+    if mode == "kept":
+        keep_freed_memory()
+    label = {"defaults": "glibc's malloc defaults (a program importing vbi)",
+             "kept": "freed memory kept (vbi-run, vbi-study and their workers: vbi.allocator)"}[mode]
+    print(f"{label}:")
     one = plain(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
     four = plain(vbi.compose(["vehicle=train", "vehicle.n_cars=4", "speed_kmh=200"]))
     for method in ("lagrange", "coupled"):
         sol = plain(vbi.compose([f"solver={method}"]))["solver"]
         ms = [best_ms(lambda cfg=cfg: vbi.simulate({**cfg, "solver": sol}), repeat=7, number=3) for cfg in (one, four)]
         steps = [build_system(cfg).t.size for cfg in (one, four)]
-        print(f"{method:<9} one car {ms[0]:6.1f} ms ({steps[0]} steps), 4 cars {ms[1]:6.1f} ms ({steps[1]} steps): "
+        print(f"  {method:<9} one car {ms[0]:6.1f} ms ({steps[0]} steps), 4 cars {ms[1]:6.1f} ms ({steps[1]} steps): "
               f"{ms[1] / ms[0]:.1f}x (target <= {TARGET_TRAIN:g}x)")
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["_train"]:
+        _train(sys.argv[2])
+        sys.exit()
     # ``bench_scaling.py [axles] [modes] [steps] [train]``: the named tables only (default: all)
     tables = {"axles": axles, "modes": modes, "steps": steps, "train": train}
     unknown = sorted(set(sys.argv[1:]) - set(tables))

@@ -130,8 +130,8 @@ def test_local_cluster_servers_listen_on_loopback_only(tmp_path, kind):
     # scheduler, its HTTP server (dashboard or health/metrics), 2 nannies, 2 workers (+ their HTTP)
     assert len(local) >= 6, local
     assert [a for a in local if not _loopback(a)] == [], local
-    # the workers keep glibc's allocator defaults (Dask's trim setting would re-map every large array)
-    assert ready.split()[2:] == ["unset"], ready
+    # the workers keep freed memory (vbi.allocator), not Dask's trim setting (it re-maps every large array)
+    assert ready.split()[2:] == [str(128 << 20)], ready
     if kind == "study":
         port = re.search(r"http://127\.0\.0\.1:(\d+)/", ready).group(1)   # the dashboard, on loopback
         assert f"127.0.0.1:{port}" in local

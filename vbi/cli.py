@@ -18,6 +18,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from .allocator import keep_freed_memory
 from .config import CONF_PATH, SCHEMA_FLOATS, compose
 from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
 from .validate import ConfigError, get, put
@@ -227,6 +228,7 @@ def _run(cfg: DictConfig) -> None:
 
 def run() -> None:
     """``vbi-run``: simulate one configuration and write ``result.nc`` in the Hydra run dir."""
+    keep_freed_memory()      # a multirun's jobs run one after another in this process
     _check_first("vbi-run", _RunChecks(), sys.argv[1:])
     _run()
 
@@ -305,6 +307,7 @@ def study() -> None:
     from .study import register_studies
     from .study.spec import file_study
 
+    keep_freed_memory()      # the study's samples run in its workers, which start with these settings too
     _check_first("vbi-study", _check_study, sys.argv[1:])
     try:
         files = dict(file_study(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("study.file="))

@@ -32,6 +32,7 @@ from hydra.errors import CompactHydraException
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
+from vbi.allocator import worker_environ
 from vbi.validate import ConfigError
 
 if TYPE_CHECKING:
@@ -262,7 +263,7 @@ def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
         kwargs = cluster.local_cluster_kwargs(cluster.local_host(), dashboard=False)
     except ConfigError as exc:
         raise DaskLauncherError(str(exc)) from None
-    with dask.config.set(cluster.WORKER_ENVIRON), \
+    with dask.config.set(worker_environ()), \
             LocalCluster(n_workers=launcher.n_workers, threads_per_worker=launcher.threads_per_worker,
                          processes=True, **kwargs) as local, \
             Client(local) as client:

@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from dataclasses import fields
 from typing import TYPE_CHECKING, Any, Iterator
 
+from ..allocator import worker_environ
 from ..validate import ConfigError
 
 if TYPE_CHECKING:
@@ -43,12 +44,6 @@ ADDRESS_FORM = "tcp://host:8786 (or tls://, ws://, wss:// with a host and a port
 # model each) and start-up time; a few per core are still allowed for samples that wait on store
 # writes, and a mistyped count (1000000) stops here instead of exhausting the machine's memory.
 WORKERS_PER_CORE = 4
-# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which also pins glibc's mmap threshold
-# at 128 KiB: every per-sample array above it (contact tables, histories: several MiB a sample)
-# is then mapped and zero-filled afresh and unmapped when freed, about 15 % of a sample's cost.
-# A study's worker allocates the same sizes sample after sample, so glibc's own defaults reuse
-# that memory; a MALLOC_TRIM_THRESHOLD_ of the user's environment is still inherited.
-WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 _HOSTNAME = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)(\.(?!-)[A-Za-z0-9-]{1,63}(?<!-))*\.?")
 # the probe's own limit, this much past the timeout: Dask's connect, limited to the timeout, then
 # reports a refused or unreachable address itself, with its cause
@@ -341,7 +336,7 @@ def dask_client(spec: StudySpec) -> Iterator:
         return
     host = local_host()
     # the workers import the study code while they start (about 0.5 s each), not inside their first batch
-    with dask.config.set(WORKER_ENVIRON):
+    with dask.config.set(worker_environ()):     # glibc keeps freed memory (vbi.allocator)
         cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
                                silence_logs=logging.WARNING, preload=["vbi.study.runner"],
                                **local_cluster_kwargs(host, dashboard=True))
