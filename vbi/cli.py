@@ -140,12 +140,12 @@ class _RunChecks:
         from .system import plain, validate
 
         split = plain_values(overrides)
-        base = self.composed.get(split[0]) if split is not None else None
-        if base is not None:
-            cfg = json.loads(json.dumps(base))
-            if all(_replace_same_kind(cfg, key, value) for key, value in split[1]):
-                validate(cfg)
-                return
+        if split is not None and composes_like(self.composed.get(split[0]), split[1]):
+            cfg = json.loads(json.dumps(self.composed[split[0]]))
+            for key, value in split[1]:
+                put(cfg, key, float(value) if key in SCHEMA_FLOATS else value)   # as Hydra types them
+            validate(cfg)
+            return
         cfg = plain(compose(overrides))
         if split is not None:
             self.composed.setdefault(split[0], json.loads(json.dumps(cfg)))
@@ -189,13 +189,11 @@ def same_kind(old: Any, new: Any) -> bool:
     return old is not None and kind(old) is not None and kind(old) == kind(new)
 
 
-def _replace_same_kind(cfg: dict, key: str, value: Any) -> bool:
-    """Put ``value`` at an existing ``key`` if it is of the kind of the value there
-    (:func:`same_kind`), as Hydra would keep it; False (nothing put) otherwise."""
-    if not same_kind(get(cfg, key), value):     # get: None if absent or null
-        return False
-    put(cfg, key, float(value) if key in SCHEMA_FLOATS else value)
-    return True
+def composes_like(composed: dict | None, values: list[tuple[str, Any]]) -> bool:
+    """Whether a job of the shape of a composed job (``composed``: its plain configuration, None
+    if there is none) with the plain ``values`` (see :func:`plain_values`) composes as that job
+    did: every value is of the kind of the one it replaces (:func:`same_kind`)."""
+    return composed is not None and all(same_kind(get(composed, key), value) for key, value in values)
 
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")

@@ -5,10 +5,10 @@ launcher composes each job again to run it: two compositions of about 60 ms a jo
 run of a few milliseconds.  This sweeper is the basic one (the same jobs, order, batches and
 ``hydra.sweeper.params``) with one change: a job that differs from an already composed job of
 the batch only in plain values at the same keys, each of the kind of the value it replaces, is
-known to compose and is not composed again (:func:`vbi.cli.plain_values`,
-:func:`vbi.cli.same_kind`).  Every other job (another preset, an added or deleted key, an
-interpolation, a null, another kind of value, Hydra's own keys) is composed as before, with
-Hydra's message if it fails.
+known to compose and is not composed again (:func:`vbi.cli.plain_values` and
+:func:`vbi.cli.composes_like`, the check ``vbi-run`` makes before Hydra starts).  Every other job
+(another preset, an added or deleted key, an interpolation, a null, another kind of value,
+Hydra's own keys) is composed as before, with Hydra's message if it fails.
 
 No ``from __future__ import annotations``: Hydra's scan executes the module before it is in
 ``sys.modules``, where ``dataclass`` cannot resolve string annotations.
@@ -47,12 +47,9 @@ class VbiSweeper(Sweeper):
 
         self.basic = BasicSweeper(max_batch_size=max_batch_size, params=params)
         self.basic.validate_batch_is_legal = self.validate_batch_is_legal     # type: ignore[method-assign]
-        self.hydra_context: Optional[HydraContext] = None
-        self.config: Optional[DictConfig] = None
         self.compositions = 0      # jobs composed by the last check (the others were known to compose)
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
-        self.hydra_context, self.config = hydra_context, config
         self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
 
     def sweep(self, arguments: List[str]) -> Any:
@@ -60,19 +57,18 @@ class VbiSweeper(Sweeper):
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         """Raise, with Hydra's message, if a job of ``batch`` does not compose."""
-        from vbi.cli import plain_values, same_kind
-        from vbi.validate import get
+        from vbi.cli import composes_like, plain_values
 
-        assert self.hydra_context is not None and self.config is not None
+        basic = self.basic            # set up by Hydra: its context and the sweep's configuration
+        assert basic.hydra_context is not None and basic.config is not None
         composed: Dict[tuple, Any] = {}     # shape -> the plain configuration of a composed job
         self.compositions = 0
         for overrides in batch:
             split = plain_values(list(overrides))
-            base = composed.get(split[0]) if split is not None else None
-            if base is not None and all(same_kind(get(base, key), value) for key, value in split[1]):
+            if split is not None and composes_like(composed.get(split[0]), split[1]):
                 continue
-            cfg = self.hydra_context.config_loader.load_sweep_config(master_config=self.config,
-                                                                     sweep_overrides=list(overrides))
+            cfg = basic.hydra_context.config_loader.load_sweep_config(master_config=basic.config,
+                                                                      sweep_overrides=list(overrides))
             self.compositions += 1
             if split is not None:
                 # unresolved: a key holding an interpolation reads as a string, which a number
