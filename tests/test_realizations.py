@@ -308,7 +308,7 @@ def test_python_models_have_no_realizations(studies):
     name = studies("ishigami", ISHIGAMI_STUDY.format(n=8))
     with pytest.raises(ConfigError, match=r"study.realizations = 2: realizations vary the seeds of the run's "
                                           r"track, and study.model = 'python:study_models:ishigami' has none"):
-        load_study(compose_study(name, ["study.realizations=2"]))
+        load_study(compose_study(name, ["study.realizations=2", "study.allow_python_model=true"]))
 
 
 def test_cli_refuses_before_writing(rz, cli, tmp_path):

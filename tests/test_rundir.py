@@ -112,16 +112,18 @@ GRID = """\
 study:
   design: grid
   factors:
-    a: {key: speed_kmh, range: [50.0, 300.0], n_levels: 100000}
-    b: {key: vehicle.body_mass, range: [1000.0, 9000.0], n_levels: 100000}
+    a: {key: speed_kmh, range: [50.0, 300.0], n_levels: 10000}
+    b: {key: vehicle.body_mass, range: [1000.0, 9000.0], n_levels: 10000}
 """
 
 
 @pytest.mark.parametrize("overrides,message", [
-    (["study.n=4611686018427387904"], r"study: 4.612e\+19 samples x 28 values would need about .* GiB, more than "
-                                      r"study.max_store_gb = 20"),
+    (["study.n=4611686018427387904"],
+     r"study: 4.612e\+19 samples \(design matrix about .* GiB in memory\): at most 1.342e\+08 samples per study"),
+    (["study.n=8388608", "study.max_store_gb=16"],
+     r"study: 8.389e\+07 samples x 28 values would need about 17.5 GiB, more than study.max_store_gb = 16"),
     (["study.histories=[midspan_displacement]", "study.history_dt=1e-9"], r"more than study.max_store_gb"),
-    (["study.seed=-1"], r"study.seed: -1: must be an integer >= 0"),
+    (["study.seed=-1"], r"study.seed: -1: must be an integer in \[0, 4294967295\]"),
     (["study.factors.irregularity_class.levels=[4,4.0]"], r"levels must be distinct \(\[4\] given twice\)"),
     (["study.factors.body_mass.key=speed_kmh"], r"study.factors.body_mass.key: 'speed_kmh' is already the key of "
                                                 r"factor speed_kmh"),
@@ -133,16 +135,17 @@ def test_study_inputs_that_cannot_be_run_are_refused(overrides, message):
 
 
 def test_a_huge_grid_and_a_zero_based_scale_are_refused(studies):
-    with pytest.raises(ConfigError, match=r"1e\+10 samples .* more than study.max_store_gb"):
-        load_study(compose_study(studies("huge", GRID)))
-    zero = GRID.replace("n_levels: 100000}", "n_levels: 2}").replace(
+    with pytest.raises(ConfigError, match=r"1e\+08 samples x 14 values would need about 10.4 GiB, more than "
+                                          r"study.max_store_gb = 10"):
+        load_study(compose_study(studies("huge", GRID), ["study.max_store_gb=10"]))
+    zero = GRID.replace("n_levels: 10000}", "n_levels: 2}").replace(
         "{key: vehicle.body_mass, range: [1000.0, 9000.0]", "{key: bridge.damping_ratio, scale: [0.5, 2.0]")
     with pytest.raises(ConfigError, match=r"study.factors.b.scale: the base value of bridge.damping_ratio is 0"):
         load_study(compose_study(studies("zero", zero)))
 
 
 def test_a_study_file_by_path_and_a_shadowing_notice(studies, tmp_path, caplog, cli):
-    text = GRID.replace("n_levels: 100000}", "n_levels: 2}") + "  report: false\n  workers: 1\n"
+    text = GRID.replace("n_levels: 10000}", "n_levels: 2}") + "  report: false\n  workers: 1\n"
     f = tmp_path / "elsewhere" / "my_grid.yaml"
     f.parent.mkdir()
     f.write_text(text)

@@ -10,11 +10,14 @@ import os
 import re
 import shutil
 import subprocess
+import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+import zarr
 from conftest import BIN
 from test_study import GRID_STUDY, ISHIGAMI_STUDY, _spec, _store_bytes
 
@@ -22,7 +25,18 @@ from vbi import ConfigError
 from vbi.study import open_study, run_study
 from vbi.study.design import sample as design_sample
 from vbi.study.runner import SENSITIVITY, write_sensitivity
-from vbi.study.store import DONE, FAULT_ENV, MANIFEST, PENDING, STORE, TEMPLATE_RECORD, verify_store
+from vbi.study.store import (
+    DONE,
+    FAILED,
+    FAULT_ENV,
+    MANIFEST,
+    PENDING,
+    STORE,
+    TEMPLATE_RECORD,
+    read_region,
+    verify_store,
+    write_region,
+)
 
 RAIL = ("sobol_rail_car", "study.n=4")
 OUTPUTS = ["peak_midspan_displacement", "daf", "peak_midspan_acceleration", "peak_body_acceleration",
@@ -90,6 +104,23 @@ def _garble_record(f: Path) -> str:
     return r"unreadable or not this batch's record"
 
 
+def _make_dir(f: Path) -> str:
+    """The chunk replaced by a directory (with a file in it)."""
+    f.unlink()
+    f.mkdir()
+    (f / "0").write_bytes(b"\0")
+    return r"a directory where a file belongs \(not trusted\)"
+
+
+def _symlink(f: Path) -> str:
+    """The chunk replaced by a link to a copy of it outside the store: never followed."""
+    copy = f.parents[2] / f"{f.parent.name}-{f.name}.copy"
+    shutil.copyfile(f, copy)
+    f.unlink()
+    f.symlink_to(copy)
+    return r"a symbolic link where a file belongs \(not trusted\)"
+
+
 BATCH_DAMAGE = [
     ("daf/0", _truncate, 0),
     ("daf/0", _delete, 0),
@@ -99,6 +130,8 @@ BATCH_DAMAGE = [
     ("min_contact_force/4", _append, 32),
     ("error/3", _plant, 24),
     (f"{MANIFEST}/16.json", _garble_record, 16),
+    ("daf/2", _make_dir, 16),
+    ("peak_contact_force/1", _symlink, 8),
 ]
 
 
@@ -127,6 +160,7 @@ def test_damaged_batch_is_detected_and_recomputed(rail_ref, rail_copy, dask_clus
     text = _rerun(dask_cluster, rail_copy, caplog)
     assert f"damaged batch (samples {start}-{start + 7}), recomputed: {key} " in text
     assert "resuming" in text and "32 of 40 samples done" in text
+    assert "Task was destroyed" not in text
     _assert_same_run(rail_copy, rail_ref)
     assert verify_store(store).complete
 
@@ -169,7 +203,7 @@ def test_lost_manifest_directory_recomputes_everything(rail_ref, rail_copy, dask
 
 
 TEMPLATE_DAMAGE = [("speed_kmh/0", _truncate), ("design_matrix/1.0", _flip), (".zmetadata", _delete),
-                   ("irregularity_class/.zarray", _append)]
+                   ("irregularity_class/.zarray", _append), ("body_mass/0", _make_dir), ("sample/0", _symlink)]
 
 
 @pytest.mark.parametrize("key,damage", TEMPLATE_DAMAGE, ids=[k for k, _ in TEMPLATE_DAMAGE])
@@ -238,6 +272,84 @@ def test_cli_repairs_what_the_same_command_finds(rail_ref, dask_cluster, tmp_pat
     assert r.returncode == 0, r.stderr[-2000:]
     assert "damaged batch (samples 0-7), recomputed: daf/0 truncated" in r.stdout + r.stderr
     _assert_same_run(tmp_path, rail_ref)
+
+
+# ------------------------------------------------------------------ reads during a write
+@pytest.mark.parametrize("case", ["new-batch", "rewritten-batch"])
+def test_a_store_read_while_it_is_written_shows_only_verified_samples(rail_ref, rail_copy, monkeypatch, case):
+    """The run writes a batch between the reader's verification and its reads (the outputs are
+    read before ``status``): a sample reads as done only with its outputs."""
+    store, ref = rail_copy / STORE, rail_ref / STORE
+    start = 32 if case == "new-batch" else 16
+    files = [f"{v}/{start // 8}" for v in [*OUTPUTS, "status"]]
+    if case == "new-batch":          # not written yet when the reader verifies
+        for key in [*files, f"{MANIFEST}/{start}.json"]:
+            (store / key).unlink()
+    else:                            # 4 of its samples failed before: the run retries them
+        old = read_region(ref, OUTPUTS, start, start + 8)
+        status = np.full(8, DONE, dtype=np.int8)
+        status[:4] = FAILED
+        for k in OUTPUTS:
+            old[k][:4] = np.nan
+        write_region(store, start, old, status, np.where(status == FAILED, "ValueError: x", "").astype("<U240"))
+    assert verify_store(store).ok
+    real_get, written = zarr.storage.LocalStore.get, []
+
+    async def get(self, key, prototype, byte_range=None):
+        if key == "design_matrix/0.0" and not written and Path(self.root).resolve() == store.resolve():
+            # read after the outputs, before status: the run writes the batch as write_region does
+            # (record removed, outputs and errors, status, record)
+            written.append(key)
+            (store / MANIFEST / f"{start}.json").unlink(missing_ok=True)
+            (store / "error" / str(start // 8)).unlink(missing_ok=True)     # no failures now: no chunk
+            for k in [*files, f"{MANIFEST}/{start}.json"]:
+                shutil.copyfile(ref / k, store / k)
+        return await real_get(self, key, prototype, byte_range)
+    monkeypatch.setattr(zarr.storage.LocalStore, "get", get)
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from vbi.rundir import exclusive\n"
+                               "with exclusive(sys.argv[1], 'vbi-study'):\n    print('held', flush=True); "
+                               "time.sleep(60)", str(rail_copy)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ds = open_study(rail_copy)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert written                              # the interleaving happened
+    done = ds.status.values == DONE
+    assert not np.any(done & np.isnan(ds.daf.values))
+    assert set(ds.status.values[start:start + 8]) == {PENDING} and np.isnan(ds.daf.values[start:start + 8]).all()
+    keep = np.ones(40, dtype=bool)
+    keep[start:start + 8] = False
+    reference = open_study(rail_ref)
+    np.testing.assert_array_equal(ds.daf.values[keep], reference.daf.values[keep])
+    assert f"being written by vbi-study (pid {holder.pid} on" in ds.attrs["verification"]
+    messages = [str(w.message) for w in caught]
+    assert any(f"is being written by vbi-study (pid {holder.pid}" in m for m in messages)
+    if case == "rewritten-batch":
+        assert "1 batches changed while read, read as pending" in ds.attrs["verification"]
+        assert any("1 batches changed while the store was read" in m and "samples 16-23" in m for m in messages)
+    # the run done, the next reader sees the batch
+    again = open_study(rail_copy)
+    np.testing.assert_array_equal(again.daf.values, reference.daf.values)
+    assert "being written" not in again.attrs["verification"]
+
+
+# ----------------------------------------------------------------------- report
+def test_a_report_of_a_damaged_store_names_the_samples_it_leaves_out(rail_copy, tmp_path, caplog):
+    from vbi.report import build_report
+
+    _truncate(rail_copy / STORE / "daf" / "2")
+    with caplog.at_level(logging.WARNING, logger="vbi.report"), pytest.warns(UserWarning, match="read as pending"):
+        build_report(rail_copy, tmp_path / "report")
+    line = ("Not used: 8 of 40 samples: 8 in batches that failed verification (samples 16-23: daf/2 truncated "
+            "(")
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert line in md and "The tables and figures use the 32 done ones." in md
+    assert "Not used: 8 of 40 samples" in (tmp_path / "report" / "report.html").read_text()
+    assert "the report leaves samples out. Not used: 8 of 40 samples" in caplog.text
 
 
 # ----------------------------------------------------------------------- verify only

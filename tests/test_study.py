@@ -32,7 +32,6 @@ study:
   n: {n}
   seed: 3
   model: python:study_models:ishigami
-  allow_python_model: true
   outputs: [y]
   factors:
     x1: {{key: x1, range: [-3.141592653589793, 3.141592653589793]}}
@@ -47,11 +46,11 @@ study:
   seed: 1
   batch_size: 8
   model: python:study_models:flaky
-  allow_python_model: true
   outputs: [y]
   factors:
     x: {key: x, range: [0.0, 1.0]}
 """
+ALLOW_PYTHON = "study.allow_python_model=true"   # the permission comes from the command line
 GRID_STUDY = """\
 # @package _global_
 defaults:
@@ -69,8 +68,9 @@ study:
 
 
 def _spec(name, *overrides, scheduler=None):
+    """The study ``name``, its Python models allowed as a user allows them (on the command line)."""
     extra = [f"study.scheduler={scheduler}"] if scheduler else []
-    return load_study(compose_study(name, [*overrides, *extra, "study.progress=false"]))
+    return load_study(compose_study(name, [*overrides, *extra, "study.progress=false", ALLOW_PYTHON]))
 
 
 def _store_bytes(path: Path) -> dict[str, bytes]:

@@ -23,7 +23,8 @@ from .config import CONF_PATH, SCHEMA_FLOATS, compose
 from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
 from .validate import ConfigError, get, put
 
-USER_ERRORS = (ConfigError, FloatingPointError)
+# a MemoryError is a size the estimates let through (a budget the user raised): said, not a traceback
+USER_ERRORS = (ConfigError, FloatingPointError, MemoryError)
 # Hydra prints these itself and starts no app
 _INFO_FLAGS = ("-h", "--help", "--hydra-help", "--version", "-c", "--cfg", "-i", "--info", "-sc",
                "--shell-completion", "-cp", "--config-path", "-cn", "--config-name", "-cd", "--config-dir")
@@ -93,17 +94,57 @@ def job_overrides(argv: list[str]) -> list[list[str]] | None:
 
 def _check_first(prog: str, check: Callable[[list[str]], None], argv: list[str]) -> None:
     try:
+        multirun = "-m" in argv or "--multirun" in argv
         for a in argv:
-            if a.startswith("hydra.run.dir=") and "-m" not in argv and "--multirun" not in argv:
-                check_free(a.split("=", 1)[1])
+            key, _, value = a.partition("=")
+            if key in ("hydra.run.dir", "hydra.sweep.dir"):
+                check_dir_creatable(key, value, writes="study.verify=true" not in argv)
+            if key == "hydra.run.dir" and not multirun:
+                check_free(value)
         jobs = job_overrides(argv)
         for job in jobs or ():
             check(job)
-    except ConfigError as exc:
+    except (ConfigError, MemoryError) as exc:
         _exit(prog, exc)
 
 
+def check_dir_creatable(key: str, value: str, writes: bool = True) -> None:
+    """ConfigError unless ``value`` names a directory that exists or can be made (checked by
+    making it, then removing what was made), and that the command can write to if it
+    ``writes``, so that Hydra does not fail on it with a traceback."""
+    if not value.strip():
+        raise ConfigError(f"{key} is empty: name the directory to write into (e.g. {key}=outputs/run1)")
+    if "${" in value:
+        return                   # Hydra's interpolations (${now:...}) resolve when it starts
+    p = Path(value).expanduser().absolute()
+    missing = []
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    if not p.is_dir():
+        raise ConfigError(f"{key} = {value!r}: {p} is not a directory")
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+    except OSError as exc:
+        raise ConfigError(f"{key} = {value!r}: cannot create it ({exc.strerror or exc}); choose a directory "
+                          "you can write to") from None
+    finally:
+        for d in missing:
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+    if writes and not missing and not os.access(p, os.W_OK):
+        raise ConfigError(f"{key} = {value!r}: the directory is read-only; choose another one (a completed study "
+                          "there can still be checked with study.verify=true, or reported with vbi-report --out DIR)")
+
+
 def _exit(prog: str, exc: BaseException) -> None:
+    if isinstance(exc, MemoryError):
+        exc = ConfigError("out of memory: this run or study does not fit in this machine's memory (a raised "
+                          "solver.memory_budget_gb or study.max_store_gb lets it past the estimates); make it "
+                          "smaller (fewer samples, elements, cars or histories; a coarser time step)")
     print(f"{prog}: error: {exc}", file=sys.stderr)
     sys.exit(2)
 
@@ -113,13 +154,24 @@ def _fail_in_run_dir(prog: str, exc: BaseException, run_dir: Path, result: str) 
     the lock is removed with its release); a busy run dir is not touched at all; ``.hydra/`` is only ever written
     after a success, so an earlier run's record stays as it was."""
     if not isinstance(exc, Busy) and not (run_dir / result).exists():
-        logging.shutdown()
-        (run_dir / f"{prog}.log").unlink(missing_ok=True)
+        _detach_file_logs(run_dir)
         try:
+            (run_dir / f"{prog}.log").unlink(missing_ok=True)
             run_dir.rmdir()   # only if now empty
-        except OSError:
+        except OSError:       # not empty, or a read-only file system: nothing more to remove
             pass
     _exit(prog, exc)
+
+
+def _detach_file_logs(run_dir: Path) -> None:
+    """Close and remove the log handlers Hydra opened on files in ``run_dir``: a closed
+    handler left attached would reopen its file on the next record (a later run in this
+    process), in a directory that is gone."""
+    for logger in [logging.getLogger(), *logging.Logger.manager.loggerDict.values()]:
+        for h in list(getattr(logger, "handlers", ())):
+            if isinstance(h, logging.FileHandler) and Path(h.baseFilename).parent == run_dir.resolve():
+                logger.removeHandler(h)
+                h.close()
 
 
 # -------------------------------------------------------------------------------- vbi-run
@@ -307,6 +359,8 @@ def study() -> None:
 
     keep_freed_memory()      # the study's samples run in its workers, which start with these settings too
     _check_first("vbi-study", _check_study, sys.argv[1:])
+    if "study.verify=true" in sys.argv[1:] and not any(a.startswith("hydra/job_logging=") for a in sys.argv[1:]):
+        sys.argv.append("hydra/job_logging=stdout")    # a verify writes nothing, not even a log file
     try:
         files = dict(file_study(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("study.file="))
         if files and not any(a.startswith("study=") for a in sys.argv[1:]):

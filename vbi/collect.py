@@ -35,6 +35,7 @@ from .results import VARIABLES, resample
 
 RESULT_NAME = "result.nc"
 DEFAULT_OUT = "collected.nc"
+COLLECTED_TITLE = "vbi collected multirun"    # the title of what vbi-collect writes: it replaces only that
 ENGINE = "h5netcdf"
 # writes (vbi-run) a run's 68 variables in 40 ms and reads them in 20 ms, h5netcdf in 160 and
 # 170 ms (it looks up every dimension scale again for each variable); a file it cannot open is
@@ -232,7 +233,8 @@ def collect_runs(path: str | Path, histories: bool = False,
     ResultError
         None of the results below ``path`` can be collected (the message gives the reasons).
     ValueError
-        ``path`` is not a directory, or ``history_dt`` is not a positive number.
+        ``path`` is not a directory, not a multirun (see :func:`_check_multirun`), or
+        ``history_dt`` is not a positive number.
     """
     root = Path(path)
     if not root.exists():
@@ -243,8 +245,10 @@ def collect_runs(path: str | Path, histories: bool = False,
         raise ValueError(f"history_dt = {history_dt}: must be a number > 0")
     files = sorted(f for f in root.rglob(RESULT_NAME) if f.parent != root)
     if not files:
+        own = " (it is a vbi-run run dir: its own result.nc is one run)" if (root / RESULT_NAME).is_file() else ""
         raise FileNotFoundError(f"{root}: no */{RESULT_NAME} below it "
-                                f"(not a vbi-run multirun directory?)")
+                                f"(not a vbi-run multirun directory?){own}")
+    _check_multirun(root, files)
 
     missing = sorted(d.parent.relative_to(root).as_posix() for d in root.rglob(".hydra")
                      if d.parent != root and not (d.parent / RESULT_NAME).exists())
@@ -302,13 +306,36 @@ def collect_runs(path: str | Path, histories: bool = False,
         out = out.assign_coords({name: ("run", values, attrs)})
 
     out.attrs.update(
-        title="vbi collected multirun",
+        title=COLLECTED_TITLE,
         source=str(root.absolute()),
         configs=json.dumps([r.config for r in runs]),
         skipped=json.dumps(skipped),
         label_notes=json.dumps(notes),
     )
     return out
+
+
+def _check_multirun(root: Path, files: list[Path]) -> None:
+    """ValueError unless ``root`` is a multirun: Hydra's ``multirun.yaml`` is in it, or some
+    ``result.nc`` below it is in a job directory with the ``.hydra/`` record vbi-run writes.
+    Result files elsewhere (a copy, a download) are not jobs of a sweep."""
+    if (root / "multirun.yaml").is_file() or any((f.parent / ".hydra").is_dir() for f in files):
+        return
+    found = [f.relative_to(root).as_posix() for f in files]
+    raise ValueError(f"{root}: not a Hydra multirun directory: no multirun.yaml in it, and none of the "
+                     f"{len(files)} {RESULT_NAME} found below it ({', '.join(found[:5])}"
+                     f"{' ...' if len(found) > 5 else ''}) is in a job directory with a .hydra/ record; give "
+                     "the sweep directory of a vbi-run multirun (multirun/<date>/<time>)")
+
+
+def collected_by_vbi(path: Path) -> bool:
+    """Whether ``path`` is a netCDF file that vbi-collect wrote (and may therefore replace)."""
+    try:
+        ds = open_netcdf(path)
+    except ResultError:
+        return False
+    with ds:
+        return ds.attrs.get("title") == COLLECTED_TITLE
 
 
 def _listing(head: str, items: list[str]) -> str:
@@ -630,6 +657,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     out = args.out if args.out is not None else args.path / DEFAULT_OUT
     if out.is_dir():
         _fail(f"{out}: is a directory; --out names the netCDF file to write")
+    if args.out is not None and out.exists() and not collected_by_vbi(out):
+        # an --out file of the user's; the default collected.nc in the multirun dir is vbi-collect's own
+        _fail(f"{out}: exists and is not a netCDF file that vbi-collect wrote, so it is not replaced; name "
+              "another --out file (or move this one away)")
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

@@ -84,9 +84,21 @@ def preset(group: str, name: str) -> dict:
 
 def plain_config(cfg: DictConfig) -> dict:
     """A resolved plain dict of a composed configuration, without Hydra's own node."""
-    out = OmegaConf.to_container(cfg, resolve=True)
+    out = resolved(cfg)
     out.pop("hydra", None)
     return out
+
+
+def resolved(cfg: DictConfig) -> dict:
+    """``OmegaConf.to_container(cfg, resolve=True)``; a failed interpolation is a ConfigError."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        return OmegaConf.to_container(cfg, resolve=True)
+    except OmegaConfBaseException as exc:
+        key = getattr(exc, "full_key", None)
+        text = " ".join(str(exc).splitlines()[0].split())
+        raise ConfigError(f"{key}: {text}" if key else text) from None
 
 
 def hydra_compose(config_name: str, overrides: list[str] | None = None,
@@ -100,6 +112,9 @@ def hydra_compose(config_name: str, overrides: list[str] | None = None,
         return _compose(config_name, overrides, return_hydra_config)
     except HydraException as exc:
         raise ConfigError(_unknown_key_message(exc, config_name, overrides) or hydra_message(exc)) from None
+    except ValueError as exc:     # Hydra's defaults list on an override it cannot place (``=5``)
+        raise ConfigError(f"overrides {' '.join(overrides)}: {' '.join(str(exc).split())} (an override is "
+                          "key=value, or group=preset)") from None
 
 
 def _compose(config_name: str, overrides: list[str], return_hydra_config: bool) -> DictConfig:

@@ -23,6 +23,7 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
+from .bounds import MEMORY_BUDGET_GB, check_memory
 from .validate import ConfigError
 
 STEPS_PER_PERIOD = 40        # default dt = 1 / (STEPS_PER_PERIOD * f_max)
@@ -34,7 +35,9 @@ ELEMENTS_PER_HALF_WAVE = 4   # of the highest retained mode
 LINEAR_ELEMENTS_PER_HALF_WAVE = 8   # the same for a 3D deck's torsion (linear elements, beam3d)
 MIN_ELEMENTS_PER_SPAN = 10
 MIN_AUTO_MODES = 3
-MEMORY_BUDGET_GB = 4.0       # default per-run budget (solver.memory_budget_gb)
+# the solvers' dense work arrays of the coupled vehicle and bridge coordinates (n_v + n_q)^2
+# (coupled: M, C, K and the iteration matrix; lagrange and embs: effective matrices, inverses)
+DENSE_RUN_MATRICES = 10
 
 
 def highest_frequency(f_cut_en: float, f_vehicle: float, speed: float, omega_max: float) -> float:
@@ -119,13 +122,27 @@ def run_memory(n_steps: float, n_q: int, n_v: int, n_w: int) -> float:
     return 2.0 * 8.0 * (n_steps + 1) * per_step
 
 
+def dense_memory(n_q: int, n_v: int) -> float:
+    """Bytes of the solvers' dense matrices of the bridge and vehicle coordinates
+    (:data:`DENSE_RUN_MATRICES` of ``(n_q + n_v)^2``): a full FE bridge's or a long train's."""
+    return 8.0 * DENSE_RUN_MATRICES * float(n_q + n_v) ** 2
+
+
 def check_run_size(duration: float, dt: float, n_q: int, n_v: int, n_w: int,
                    budget_gb: float = MEMORY_BUDGET_GB) -> None:
     """Check that a run of ``duration`` [s] at ``dt`` fits the memory budget [GiB]; ConfigError
     naming the keys that set the size otherwise."""
     n_steps = duration / dt
     need = run_memory(n_steps, n_q, n_v, n_w) / 2**30 if np.isfinite(n_steps) else np.inf
+    change = "raise speed_kmh, coarsen solver.dt, shorten solver.free_vibration_s"
     if not need <= budget_gb:
         raise ConfigError(f"the run needs about {n_steps:.3g} time steps ({duration:.4g} s at dt = {dt:.3g} s) and "
-                          f"{need:.3g} GiB, more than solver.memory_budget_gb = {budget_gb:g}: raise speed_kmh, "
-                          "coarsen solver.dt, shorten solver.free_vibration_s, or raise solver.memory_budget_gb")
+                          f"{need:.3g} GiB, more than solver.memory_budget_gb = {budget_gb:g}: {change}, or raise "
+                          "solver.memory_budget_gb")
+    # the dense matrices come on top of the histories (a separate figure: the histories' is the one
+    # that speed and time step change); a budget raised above the machine's memory would let the
+    # allocation fail (or the system kill the process) part-way through the run
+    dense = dense_memory(n_q, n_v)
+    check_memory(need * 2**30 + dense, lambda: f"the run's {n_steps:.3g} time steps ({duration:.4g} s at dt = "
+                 f"{dt:.3g} s), {n_q} bridge coordinates and {n_v} vehicle DOFs ({dense / 2**30:.3g} GiB of it dense "
+                 f"matrices), and {n_w} wheels", change + ", lower bridge.modes or shorten the vehicle", budget_gb)

@@ -17,6 +17,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from . import discretisation
+from .bounds import memory_budget, out_of_memory
 from .bridge import BRIDGES, BridgeModel, build_bridge
 from .contact import ContactGeometry, geometry
 from .contact import contact_frequency as contact_law_frequency
@@ -96,8 +97,10 @@ def validate(cfg: DictConfig | dict) -> RunParts:
     start_x = top.number("start_x", default=0.0)
     sol = Node(cfg.get("solver"), "solver")
     solver = SOLVERS.select(sol)
-    beta = sol.number("beta", gt=0, default=0.25)
-    gamma = sol.number("gamma", ge=0.5, default=0.5)
+    # Newmark's parameters: 1/4 and 1/2 (average acceleration) unless a user wants numerical damping,
+    # which gamma slightly above 1/2 gives; values beyond 2 are typos, and overflow the stability bound
+    beta = sol.number("beta", gt=0, le=2.0, default=0.25)
+    gamma = sol.number("gamma", ge=0.5, le=2.0, default=0.5)
     if beta < 0.25 * (0.5 + gamma) ** 2 - 1e-12:
         raise ConfigError(f"solver.beta = {beta}: must be >= (gamma + 1/2)^2 / 4 = "
                           f"{0.25 * (0.5 + gamma) ** 2:.6g} for unconditional stability")
@@ -147,8 +150,15 @@ def build_system(cfg: DictConfig | dict) -> System:
     dt = discretisation.time_step(f_max, p.dt, f_contact)
     discretisation.check_run_size(p.duration(bridge.length), dt, bridge.n_q, p.vehicle.n_dofs, p.vehicle.n_wheels,
                                   p.memory_budget)
-    return assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma,
-                           p.acceleration, p.start_x, p.solver_options)
+    with memory_budget(p.memory_budget):
+        try:
+            system = assemble_system(bridge, p.vehicle, p.profile, p.speed, dt, free_vibration(p), p.beta, p.gamma,
+                                     p.acceleration, p.start_x, p.solver_options)
+        except MemoryError:
+            # the estimate fit the budget, but the machine could not give it at this moment
+            raise out_of_memory("tabulating the time grid and the contact geometry") from None
+    system.memory_budget = p.memory_budget
+    return system
 
 
 def free_vibration(parts: RunParts) -> float:
@@ -207,6 +217,7 @@ class System:
     accelerations: np.ndarray  # (n_t,) vehicle acceleration [m/s^2]
     spring_forces0: np.ndarray | None = None   # (n_w,) initial contact-spring forces [N] (None: rigid)
     solver_options: dict = field(default_factory=dict)   # the solver's own keys (e.g. solver.order)
+    memory_budget: float = discretisation.MEMORY_BUDGET_GB   # [GiB] solver.memory_budget_gb, for messages
 
     @property
     def newmark(self) -> np.ndarray:

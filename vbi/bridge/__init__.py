@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..bounds import budget_of, memory_budget, out_of_memory
 from ..registry import Registry
 from ..validate import ConfigError, Node
 
@@ -347,4 +348,9 @@ def build_bridge(cfg: dict, f_max: float | None = None) -> BridgeModel:
     """The validated bridge of a plain run configuration (``cfg["bridge"]``), resolved up to
     ``f_max`` [Hz] (``None``: a coarse model for the first frequencies)."""
     node = Node(cfg.get("bridge"), "bridge")
-    return BRIDGES.select(node).build(node, f_max)
+    # the builders estimate their dense matrices against the run's budget (a solver key)
+    with memory_budget(budget_of(cfg)):
+        try:
+            return BRIDGES.select(node).build(node, f_max)
+        except MemoryError:
+            raise out_of_memory("building the bridge model") from None

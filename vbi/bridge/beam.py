@@ -19,9 +19,9 @@ from numba import njit
 from .. import discretisation
 from ..validate import ConfigError, Node, check_number
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff, hermite_into
+from ._mesh_checks import MAX_ELEMENTS, check_mesh, check_spans, is_mechanism
 
 SUPPORT_TYPES = ("pinned", "fixed", "free")
-MAX_ELEMENTS = 2000
 KEYS = ("spans", "E", "I", "mass_per_length", "regions", "supports", "support_stiffness",
         "support_rotational_stiffness", "damping_ratio", "damping_model", "en_damping", "en_additional_damping",
         "n_elements", "modes", "output_x")
@@ -136,6 +136,9 @@ class Beam(NodeLine):
     K: np.ndarray = field(init=False, repr=False)
     M: np.ndarray = field(init=False, repr=False)
     free: np.ndarray = field(init=False, repr=False)
+    # every mode, solved once: the mesh's frequencies and its reduction both need them, and the
+    # dense eigen-solution is the costly part of a fine mesh (O(n^3): 100 s at 4000 DOFs)
+    _all_modes: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.node_x = np.asarray(self.node_x, dtype=float)
@@ -175,12 +178,19 @@ class Beam(NodeLine):
         freqs : (n_modes,) ascending
         phi : (n_dofs, n_modes), zero on restrained DOFs, ``phi.T @ M @ phi = I``
         """
+        if n_modes is None and self._all_modes is not None:
+            return self._all_modes
         f = self.free
         nf = f.size if n_modes is None else min(n_modes, f.size)
         w2, v = sla.eigh(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)], subset_by_index=[0, nf - 1])
         phi = np.zeros((self.M.shape[0], nf))
         phi[f] = v
-        return np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi), phi
+        out = np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi), phi
+        if n_modes is None:
+            for a in out:              # shared by every caller: nobody may change them
+                a.setflags(write=False)
+            self._all_modes = out
+        return out
 
     def interpolation_vector(self, x: float, derivative: int = 0) -> np.ndarray:
         """Row vector ``w(x)`` on all nodal DOFs: ``w(x) . u`` is the displacement (or slope...)."""
@@ -352,6 +362,7 @@ def spec(node: Node) -> BeamSpec:
             raise ConfigError(f"{node.key('support_rotational_stiffness')}: support {i} is {kind}, so its rotation is "
                               "free; make it fixed (bridge.supports) to give it a rotational spring")
     n_el, modes, xo = mesh_keys(node, sum(spans_v))
+    check_spans(node, spans_v, n_el, modes)
     # EN 1991-2 Table 6.6 is written for one span L; a continuous beam uses its mean span (the L_m
     # of Table 6.2), which is the span itself when all spans are equal
     zeta, damping_model = damping_of(node, sum(spans_v) / n)
@@ -436,6 +447,11 @@ def model(spec: BeamSpec, f_max: float) -> BridgeModel:
     """
     n_el = (discretisation.elements_per_span(spec.spans, spec.EI, spec.m, f_max) if spec.n_elements is None
             else (spec.n_elements,) * len(spec.spans))
+    if spec.n_elements is None:          # a given mesh was checked with the keys (spec)
+        f_keep = discretisation.MODAL_FACTOR * f_max
+        check_mesh(n_el, spec.modes, lambda: f"bridge.n_elements = auto (the mesh of the modes up to {f_keep:.4g} Hz)",
+                   "give bridge.n_elements (and bridge.modes) yourself, or lower what sets f_max (a contact spring: "
+                   "vehicle.contact = rigid; the profile's shortest wavelength: a lower track.omega_u)")
     undamped = replace(spec, damping_ratio=0.0, damping_model="rayleigh")
     freqs = _beam(undamped, n_el)[1]
     reduced = _reduced(undamped, n_el, mode_count(spec.modes, freqs, f_max))
@@ -447,7 +463,7 @@ def _beam(spec: BeamSpec, n_el: tuple[int, ...]):
     """The FE beam of a spec and mesh, and its natural frequencies."""
     beam = build_beam(list(spec.spans), list(spec.EI), list(spec.m), list(n_el), list(spec.supports),
                       list(spec.support_stiffness), list(spec.support_rotational_stiffness), spec.regions)
-    if beam.free.size == 0 or np.linalg.matrix_rank(beam.K[np.ix_(beam.free, beam.free)]) < beam.free.size:
+    if beam.free.size == 0 or is_mechanism(spec.supports):
         raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
                           "(not enough supports); use pinned or fixed supports")
     return beam, beam.modes()[0]

@@ -35,7 +35,17 @@ import scipy.linalg as sla
 from .. import discretisation
 from ..validate import ConfigError, Node, check_number
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff
-from .beam import NodeLine, damped, en_filtered_rows, mesh_keys, mode_count, reduction, shape_at, supports_of
+from ._mesh_checks import check_mesh, check_spans, is_mechanism
+from .beam import (
+    NodeLine,
+    damped,
+    en_filtered_rows,
+    mesh_keys,
+    mode_count,
+    reduction,
+    shape_at,
+    supports_of,
+)
 from .beam import element_matrices as beam_element_matrices
 
 DOFS_PER_NODE = 6
@@ -43,6 +53,9 @@ U, V, W, TX, TY, TZ = range(DOFS_PER_NODE)
 DECK_DOFS = (W, TY, TX)            # what vertical wheel loads excite: vertical bending and torsion
 FIELDS = ((W, TY), (TX,), (V, TZ), (U,))   # the uncoupled fields of the element, deck ones first
 MAX_ELEMENTS = 1000                # per span: 6 DOFs a node, assembled and solved densely
+# in all: the bending field has 2 DOFs a node, solved densely as the 2D beam's (beam.MAX_ELEMENTS)
+MAX_TOTAL_ELEMENTS = 2000
+DENSE_MATRICES = 3                 # (6 n)^2 arrays at once: K, M, and the fields' blocks and modes
 KEYS = ("spans", "E", "G", "I", "Iz", "J", "A", "mass_per_length", "mass_moment_per_length", "eccentricity",
         "loaded_track", "deck_edges", "supports", "support_stiffness", "support_rotational_stiffness", "regions",
         "damping_ratio", "damping_model", "en_damping", "en_additional_damping", "n_elements", "modes", "output_x")
@@ -349,6 +362,7 @@ def spec(node: Node) -> Beam3DSpec:
                           "span) or use bridge.type = beam")
     sups = supports_of(node, n)
     n_el, modes, xo = mesh_keys(node, sum(spans_v), MAX_ELEMENTS)
+    check_spans(node, spans_v, n_el, modes, DOFS_PER_NODE, MAX_TOTAL_ELEMENTS, DENSE_MATRICES, len(DECK_DOFS))
     zeta, damping_model = damping_of(node, sum(spans_v) / n)
     p = props
     return Beam3DSpec(
@@ -373,7 +387,11 @@ def mesh(spec: Beam3DSpec, f_max: float) -> tuple[int, ...]:
         return (spec.n_elements,) * len(spec.spans)
     bending = discretisation.elements_per_span(spec.spans, spec.EI, spec.m, f_max)
     torsion = discretisation.linear_elements_per_span(spec.spans, spec.GJ, spec.m_theta, f_max)
-    return tuple(min(max(b, t), MAX_ELEMENTS) for b, t in zip(bending, torsion))
+    n_el = tuple(min(max(b, t), MAX_ELEMENTS) for b, t in zip(bending, torsion))
+    check_mesh(n_el, spec.modes, lambda: f"bridge.n_elements = auto (the mesh of the modes up to "
+               f"{discretisation.MODAL_FACTOR * f_max:.4g} Hz)", "give bridge.n_elements (and bridge.modes) "
+               "yourself", DOFS_PER_NODE, MAX_TOTAL_ELEMENTS, DENSE_MATRICES, len(DECK_DOFS))
+    return n_el
 
 
 def model(spec: Beam3DSpec, f_max: float) -> BridgeModel:
@@ -392,22 +410,14 @@ def _geometry(spec: Beam3DSpec) -> Beam3DSpec:
                    damping_model="rayleigh", modes="auto", output_x=None)
 
 
-def _singular(K: np.ndarray) -> bool:
-    """Whether a stiffness matrix has a zero-energy mode.  Judged on the Jacobi-scaled matrix: the
-    axial, torsion and two bending fields differ by many orders of magnitude, and an unscaled
-    rank test would take a soft torsion field (a small G J) for a mechanism."""
-    d = np.diag(K)
-    if np.any(d <= 0):
-        return True
-    s = 1.0 / np.sqrt(d)
-    return np.linalg.matrix_rank(K * np.outer(s, s)) < K.shape[0]
-
-
 @lru_cache(maxsize=32)
 def _fe(spec: Beam3DSpec, n_el: tuple[int, ...]):
     beam = build_beam3d(list(spec.spans), list(spec.EA), list(spec.GJ), list(spec.EI), list(spec.EIz),
                         list(spec.m), list(spec.m_theta), list(n_el), list(spec.supports))
-    if beam.free.size == 0 or _singular(beam.K[np.ix_(beam.free, beam.free)]):
+    # decided from the supports (beam.is_mechanism): pinned holds u, v, w and theta_x, fixed every
+    # DOF, so the bending, lateral, torsion and axial fields are held alike; a numerical rank
+    # would take a soft torsion field or a fine mesh (its condition grows as n^4) for a mechanism
+    if beam.free.size == 0 or is_mechanism(spec.supports):
         raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
                           "(not enough supports); use pinned or fixed supports")
     return beam, beam.modes()[0]

@@ -19,7 +19,8 @@ diagonal is zero) is taken as symmetric storage and mirrored.  Matrices must be 
 size, real, finite and symmetric (relative tolerance :data:`SYMMETRY_RTOL`); ``K`` positive
 definite (the exported system must include its boundary conditions); ``M`` positive definite on
 the DOFs that carry mass (DOFs whose row and column of ``M`` are zero, such as rotations under a
-lumped mass, are allowed).
+lumped mass, are allowed).  Before a file is read its header is sized against the memory budget,
+and every entry is bounded (:mod:`vbi.bridge._imported_checks`).
 
 Deck table (``bridge.deck``)
 ----------------------------
@@ -31,7 +32,8 @@ DOF (zero; e.g. ``w`` on a support exported without its constrained DOFs).  Sign
 ``bridge.vertical_up: true`` for a model whose vertical axis points up (vbi's is positive
 downward: both ``w`` and ``theta`` flip); ``bridge.rotation_sign: -1`` for a rotation DOF that is
 ``-dw/dx`` of the model's own vertical (a right-handed 3D model with x along the deck and z up:
-``dw/dx = -theta_y``).  The rotation's sign is checked against the slope of ``w`` in mode 1.
+``dw/dx = -theta_y``).  The rotation's sign is checked against the slope of ``w`` in mode 1, and
+the deck must span the model (:func:`~vbi.bridge._imported_checks.check_deck_spans`).
 
 Reduction
 ---------
@@ -59,9 +61,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import discretisation
+from ..bounds import check_memory
 from ..tables import Columns, data_file, read_columns
 from ..validate import ConfigError, Node
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff
+from ._imported_checks import check_deck_length, check_deck_spans, check_entries, check_model_size
 from .beam import NodeLine, damped
 
 KEYS = ("mass_matrix", "stiffness_matrix", "damping_matrix", "deck", "vertical_up", "rotation_sign", "modes",
@@ -318,8 +322,12 @@ def read_deck(path: Path, n_dofs: int, vertical_up: bool = False, rotation_sign:
     if len(cols.lines) < 2:
         raise ConfigError(f"line {cols.n_lines}: the table has {len(cols.lines)} deck nodes; at least 2 are needed")
     x = np.array(cols.values["x"])
+    check_deck_length(x)
     per_node = [cols.values[c] for c in names[1:]]
     dofs = np.array(per_node, dtype=np.int64).T.ravel()          # w_0, theta_0, w_1, ...
+    if not np.any(dofs[::len(per_node)] >= 0):
+        raise ConfigError("every w_dof is -1 (restrained): the deck never moves; w_dof must name the vertical DOFs of "
+                          "the deck nodes in the matrices")
     used = dofs[dofs >= 0]
     uniq, counts = np.unique(used, return_counts=True)
     if np.any(counts > 1):
@@ -489,12 +497,15 @@ def load(s: ImportedSpec) -> ImportedFE:
 def _load(files: tuple[tuple[str, str, int, int], ...], vertical_up: bool, rotation_sign: int) -> ImportedFE:
     paths = {key: Path(path) for key, path, _, _ in files}
     name = {"mass_matrix": "M", "stiffness_matrix": "K", "damping_matrix": "C"}
+    # the headers first: a file that declares more than the memory budget is not read
+    check_model_size({key: path for key, path in paths.items() if key in name})
     mats: dict[str, sp.csr_matrix] = {}
     for key in ("stiffness_matrix", "mass_matrix", "damping_matrix"):
         if key not in paths:
             continue
         try:
             mats[key] = symmetric(read_matrix(paths[key]), name[key])
+            check_entries(mats[key], name[key])
         except ConfigError as exc:
             raise ConfigError(f"bridge.{key} = {str(paths[key])!r}: {exc}") from None
         n, n_k = mats[key].shape[0], mats["stiffness_matrix"].shape[0]
@@ -560,6 +571,11 @@ def reduced_model(fe: ImportedFE, n_modes: int, x_out: float) -> BridgeModel:
     deck = fe.deck
     freqs, phi_full = fe.modes(max(n_modes, 3))
     _check_rotation_sign(deck, phi_full[:, 0], fe.files.get("deck", ""))
+    low, phi_low = fe.modes(MIN_EIGSH_BLOCK)             # computed with the first modes (no new solve)
+    try:
+        check_deck_spans(deck, (2 * np.pi * low) ** 2, phi_low)
+    except ConfigError as exc:
+        raise ConfigError(f"bridge.deck = {fe.files.get('deck', '')!r}: {exc}") from None
     n = min(n_modes, freqs.size)
     phi = deck.deck_rows(phi_full)
     T = np.ascontiguousarray(phi[:, :n])
@@ -605,7 +621,12 @@ def static_truncation_error(br: BridgeModel) -> float:
     omega_n^2``).  A cheap estimate of the relative error of the peak static displacement."""
     exact = element_rows(br.beam, br.influence)[:, 0]
     modal = element_rows(br.beam, br.T @ (br.w_out / np.diag(br.K)))[:, 0]
-    return float(np.max(np.abs(modal - exact)) / np.max(np.abs(exact)))
+    scale = np.max(np.abs(exact))
+    if not scale > 0:       # the line is zero at every element's first node: compare at the last node too
+        exact, modal = (np.r_[a, element_rows(br.beam, v)[-1:, 2]] for a, v in
+                        ((exact, br.influence), (modal, br.T @ (br.w_out / np.diag(br.K)))))
+        scale = np.max(np.abs(exact))
+    return float(np.max(np.abs(modal - exact)) / scale) if scale > 0 else float("nan")
 
 
 def build(node: Node, f_max: float | None) -> BridgeModel:
@@ -618,6 +639,11 @@ def build(node: Node, f_max: float | None) -> BridgeModel:
         raise ConfigError(f"{node.key('output_x')} = {s.output_x:g}: must be < the deck length {length:g} m (x from "
                           "the first deck node)")
     x_out = s.output_x if s.output_x is not None else length / 2
+    if not _moves_at(s.files, s.vertical_up, s.rotation_sign, x_out):
+        given = f"{s.output_x:g}" if s.output_x is not None else f"auto (the middle of the deck, {x_out:g} m)"
+        raise ConfigError(f"{node.key('output_x')} = {given}: the deck is restrained there (w_dof = -1, e.g. on a "
+                          f"support), so the response point would not move; give {node.key('output_x')} where the deck "
+                          "moves (m from the first deck node)")
     if f_max is None:
         return _reduced(s.files, s.vertical_up, s.rotation_sign, 3, x_out)
     if s.modes == "auto":
@@ -627,6 +653,9 @@ def build(node: Node, f_max: float | None) -> BridgeModel:
         if s.modes > fe.n_modes_max:
             raise ConfigError(f"{node.key('modes')} = {s.modes}: must be <= {fe.n_modes_max} (the model's DOFs that "
                               "carry mass)")
+        # the eigen-solver keeps 2 k + 1 Lanczos vectors of the model's size (the mass-normalised modes, k)
+        check_memory(8.0 * (3 * s.modes + 1) * fe.n_dofs, f"{node.key('modes')} = {s.modes}: the Lanczos vectors "
+                     f"and modes of the {fe.n_dofs}-DOF model", f"lower {node.key('modes')}")
         n_modes = s.modes
     reduced = _reduced(s.files, s.vertical_up, s.rotation_sign, n_modes, x_out)
     if fe.C is not None:
@@ -634,6 +663,13 @@ def build(node: Node, f_max: float | None) -> BridgeModel:
     zeta, model = damping_of(Node({k: v for k, v in s.damping if v is not None}, node.prefix),
                              s.span if s.span is not None else length)
     return damped(reduced, zeta, model)
+
+
+@lru_cache(maxsize=64)
+def _moves_at(files: tuple, vertical_up: bool, rotation_sign: int, x_out: float) -> bool:
+    """Whether the deck of a model moves at ``x_out`` (some unrestrained DOF interpolates it)."""
+    deck = _load(files, vertical_up, rotation_sign).deck
+    return bool(np.any(deck.interpolation_vector(x_out)[deck.dofs >= 0]))
 
 
 @lru_cache(maxsize=64)

@@ -6,8 +6,8 @@ defaults:
   - vehicle: sprung_mass
   - track: smooth
   - solver: lagrange
+  - _self_                 # before the study: a study file's own top-level values win over these
   - study: ???
-  - _self_
 
 speed_kmh: 100.0          # vehicle speed at the start [km/h]
 acceleration: 0.0         # constant acceleration [m/s^2], negative to brake

@@ -14,6 +14,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import logging
 import math
 import os
 import secrets
@@ -33,6 +34,7 @@ from . import figures as fg
 from .checks import DECK_LIMITS, engineering_checks, phi2
 from .checks import HEADER as CHECK_HEADER
 
+log = logging.getLogger("vbi.report")
 FIGURES = "figures"
 MAX_HISTORY_SAMPLES = 8
 STUDY_STORE = "study.zarr"
@@ -264,10 +266,13 @@ def _checks_section(rep: Report, values: dict[str, np.ndarray], spans: list[floa
 
 
 # ---------------------------------------------------------------------------- reading
-def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict]:
-    """The study store of a run dir, in memory, with its study identity and base config;
-    ConfigError naming the store if it is not a readable, complete vbi study store."""
+def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict, object]:
+    """The study store of a run dir, in memory, with its study identity, base config and
+    verification (:class:`vbi.study.store.VerifyReport`); ConfigError naming the store if it is
+    not a readable, complete vbi study store."""
     from ..study import open_study
+    from ..study.runner import open_verified
+    from ..study.store import verify_store
 
     store = run_dir / STUDY_STORE
     if not store.is_dir():
@@ -289,14 +294,40 @@ def _read_study(run_dir: Path) -> tuple[xr.Dataset, dict, dict]:
             why = f"no {exc.args[0]} in it; vbi writes consolidated zarr stores" if bare else _brief(exc)
             raise ConfigError(f"{store}: not a readable zarr store ({why})") from None
         ident, base = _check_study(ds, store)
-        ds = open_study(run_dir)    # then integrity: batches that do not verify read as pending
+        verification = verify_store(store)
+        ds = open_verified(store, verification)    # then integrity: batches that do not verify read as pending
         try:
             ds = ds.load()
         except Exception as exc:  # noqa: BLE001 - a damaged chunk fails only when it is read
             raise ConfigError(f"{store}: damaged study store: its data cannot be read ({_brief(exc)})") from None
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return ds, ident, base
+    return ds, ident, base, verification
+
+
+def unused_samples(ds: xr.Dataset, verification) -> str | None:
+    """Which samples a study report leaves out and why (None: every sample is done): those of
+    batches that failed verification, failed ones and those not computed yet."""
+    status = ds.status.values
+    n, done = status.size, int(np.sum(status == 1))
+    if done == n:
+        return None
+    b = verification.batch_size
+    untrusted = verification.untrusted()
+    bad = sum(min(b, n - s) for s in untrusted)
+    failed = int(np.sum(status == -1))
+    parts = []
+    if bad:
+        why = [f"{verification.batches(s)}: " + ", ".join(f"{k} {v}" for k, v in verification.damaged[s].items())
+               if s in verification.damaged else f"{verification.batches(s)}: written without its record"
+               for s in untrusted[:5]]
+        parts.append(f"{bad} in batches that failed verification ({'; '.join(why)}"
+                     f"{'; ...' if len(untrusted) > 5 else ''}; rerunning the study recomputes them)")
+    if failed:
+        parts.append(f"{failed} failed (their errors are in the store's `error`)")
+    if n - done - bad - failed > 0:
+        parts.append(f"{n - done - bad - failed} not computed yet (pending)")
+    return f"Not used: {n - done} of {n} samples: {', '.join(parts)}. The tables and figures use the {done} done ones."
 
 
 def _check_study(ds: xr.Dataset, store: Path) -> tuple[dict, dict]:
@@ -413,10 +444,13 @@ def _brief(exc: Exception) -> str:
 # ---------------------------------------------------------------------------- studies
 def study_report(run_dir: Path, out: Path | None = None) -> Report:
     """The report of a ``vbi-study`` run dir (written to ``out``, default the run dir)."""
-    ds, ident, base = _read_study(run_dir)
+    ds, ident, base, verification = _read_study(run_dir)
     factors = [f["name"] for f in ident["factors"]]
     outputs = list(ident["outputs"])
     rep = Report(out or run_dir, f"Study {ds.attrs['study']}")
+    unused = unused_samples(ds, verification)
+    if unused:
+        log.warning("%s: the report leaves samples out. %s", run_dir / STUDY_STORE, unused)
     done = ds.status.values == 1
     realizations = int(ident.get("realizations", 1))
     raw = ds
@@ -426,6 +460,8 @@ def study_report(run_dir: Path, out: Path | None = None) -> Report:
     rep.p(ds.attrs.get("description") or "")
     rep.p(f"{ds.attrs['design']} design, {ds.sizes['sample']} samples ({int(done.sum())} done, "
           f"{int((ds.status.values == -1).sum())} failed), seed {ds.attrs['seed']}. {_run_description(base)}")
+    if unused:
+        rep.p(unused)
     if realizations > 1:
         rep.p(f"Each sample ran on {realizations} realizations of the track irregularities (realization r sets "
               f"every track seed to seed + r; realization 0 is the track as given). The sensitivity indices and "

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bounds import MEMORY_BUDGET_GB, memory_budget, out_of_memory
 from ..registry import Registry
 
 log = logging.getLogger("vbi")
@@ -53,7 +54,12 @@ def solve(system, method: str) -> Histories:
         _first_run_notice(name, getattr(solver, "KERNELS", ()))
     hint = "check the time step solver.dt and the model parameters"
     try:
-        out = solver.solve(system)
+        with memory_budget(getattr(system, "memory_budget", MEMORY_BUDGET_GB)):
+            try:
+                out = solver.solve(system)
+            except MemoryError:
+                # the run's estimate fit the budget, but the machine could not give it at this moment
+                raise out_of_memory(f"running the {name} solver") from None
     except np.linalg.LinAlgError as exc:   # the compiled loops' solves refuse inf/nan
         raise FloatingPointError(f"solver {method!r}: the state became non-finite during the run "
                                  f"(a linear solve met inf/nan: {exc}); {hint}") from None

@@ -16,7 +16,8 @@ study:
   notes: |
     The thesis does not state the damping ratio or the speed of this case; we use 2 and 5 % on
     modes 1 and 2 (its Eq. 2.9) at 200 km/h. As in the thesis, damping mainly acts on the free
-    vibration after the car leaves and on the deck acceleration (peak 0.591, 0.521, 0.460 m/s²);
-    the peak displacement changes by less than 0.5 % (8.88 to 8.92 mm: at this speed, far from
-    resonance, the response is quasi-static and damping only shifts its small dynamic part). Our 10-DOF matrices are derived from the springs and dampers (the printed
+    vibration after the car leaves and on the deck acceleration (peak 1.84, 1.49, 1.27 m/s²);
+    the peak displacement changes by 2 % (9.75, 9.66, 9.55 mm; DAF 1.126, 1.116, 1.103: at this
+    speed, far from resonance, the response is mostly quasi-static and damping acts on its small
+    dynamic part). Our 10-DOF matrices are derived from the springs and dampers (the printed
     ones have sign errors, see docs/thesis-departures.md).

@@ -16,6 +16,9 @@ study:
   notes: |
     The thesis finds the car body governed by the secondary suspension and the bogies affected by
     both; the values it doubled are not listed, so we double each of the Table 4-2 values. On a
-    smooth deck at 200 km/h the effect is small: the car-body peak acceleration falls from 0.0446
-    to 0.0432 m/s² with the secondary damping doubled and barely moves with the primary, in line
-    with the thesis's reading; the bogie (see the histories) responds to both.
+    smooth deck at 200 km/h the car body's bounce range falls from 5.31 to 5.11 mm with the
+    secondary damping doubled and to 5.28 mm with the primary doubled, while the leading bogie's
+    falls from 11.31 mm to 10.90 (secondary), 10.70 (primary) and 10.24 mm (both): the thesis's
+    reading. The car-body peak acceleration is another matter: it grows from 0.095 to 0.127 m/s²
+    with the secondary damping doubled (a stiffer damper passes more of the bogie's motion) and
+    falls to 0.090 m/s² with the primary doubled. The deck hardly notices (peak 9.71-9.78 mm).

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -72,7 +73,7 @@ def n_samples(design: str, factors: list[Factor], n: int, second_order: bool = F
     """Number of model runs of a design (``n`` = base samples, trajectories or points)."""
     d = len(factors)
     if design == "grid":
-        return int(np.prod([len(f.levels) if f.discrete else f.n_levels for f in factors]))
+        return math.prod(len(f.levels) if f.discrete else f.n_levels for f in factors)   # exact: no int64 overflow
     if design == "sobol":
         return n * (2 * d + 2 if second_order else d + 2)
     if design == "morris":

@@ -10,6 +10,7 @@ samples, and within intact batches recomputes only those samples.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import logging
 import math
@@ -23,6 +24,7 @@ import numpy as np
 import xarray as xr
 
 from ..results import resample, result_arrays
+from ..rundir import exclusive, writer
 from ..system import run_duration
 from ..validate import ConfigError, get
 from .cluster import dask_client
@@ -33,14 +35,17 @@ from .spec import ERROR_CHARS, StudySpec, output_meta, python_model
 from .store import (
     DONE,
     FAILED,
+    MANIFEST,
     STORE,
     VerifyReport,
     batch_variables,
+    checked_store,
     create,
     factor_columns,
     mapped_name,
-    masked_store,
     read_region,
+    remove_path,
+    remove_temporaries,
     repair_template,
     reset_batch,
     store_path,
@@ -211,13 +216,19 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
     An existing store of the study is verified first: damaged template files are rebuilt,
     damaged or unrecorded batches recomputed (logged as warnings, file by file).  With
     ``spec.verify`` nothing runs: the store is verified, the result logged and the
-    :class:`~vbi.study.store.VerifyReport` returned.  The returned dataset's ``verification``
-    attribute is the final check's first line.
+    :class:`~vbi.study.store.VerifyReport` returned; nothing is written, not even the run dir's
+    lock.  With ``spec.restart`` the run dir's store (and ``sensitivity.nc``) is discarded first.
+    The run holds the run dir's lock (:func:`vbi.rundir.exclusive`), and removes the temporaries
+    that killed runs left.  The returned dataset's ``verification`` attribute is the final
+    check's first line.
 
     Raises
     ------
-    vbi.ConfigError : a store of another study, something else, or a store without integrity
-        records in the run dir, or an unreachable scheduler; nothing is written in any case.
+    vbi.ConfigError : a store of another study (or computed from input files that changed since),
+        something else, or a store without integrity records in the run dir, or an unreachable
+        scheduler; nothing is written in any case.  Also a run dir or store that cannot be
+        written (read-only, a full disk) and Dask workers that died twice: the batches finished
+        before are kept, and the same command resumes.
     """
     run_dir = Path(run_dir)
     path = run_dir / STORE
@@ -225,6 +236,13 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
         report = verify_store(path, spec)
         (log.info if report.ok else log.error)("%s", report.summary())
         return report
+    with exclusive(run_dir, "vbi-study"):
+        return _run(spec, run_dir, path)
+
+
+def _run(spec: StudySpec, run_dir: Path, path: Path) -> xr.Dataset:
+    if spec.restart:
+        _discard(run_dir, path)
     X = design_sample(spec.design, list(spec.factors), spec.n, spec.seed, second_order=spec.second_order,
                       morris_levels=spec.morris_levels)
     report = verify_store(path, spec)                   # changes nothing: a refusal leaves it as it was
@@ -237,13 +255,18 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
         spec = dataclasses.replace(spec, batch_size=report.batch_size)
     n, b = X.shape[0], spec.batch_size
     if report.complete:
+        _remove_temporaries(path)
         log.info("%s: all %d samples already done; %s", path, n, report.summary().splitlines()[0])
     else:
         grid = history_grid(spec, X)
         with dask_client(spec) as client:
             if report.state == "absent":
                 run_dir.mkdir(parents=True, exist_ok=True)
-                create(path, template(spec, X, grid), b)
+                try:
+                    create(path, template(spec, X, grid), b)
+                except OSError as exc:
+                    raise _storage_error(exc, path, "creating the store's template", "nothing was computed yet; "
+                                         "the same command rebuilds the template") from None
                 status = np.zeros(n, dtype=np.int8)
                 each = f" x {spec.realizations} track realizations" if spec.realizations > 1 else ""
                 log.info("study %s: %s design, %d samples%s in %d batches -> %s", spec.name, spec.design, n, each,
@@ -252,12 +275,61 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
                 status = _repair(spec, path, X, grid, report)
                 log.info("resuming %s: %d of %d samples done, %d failed before (rerun)", path,
                          int(np.sum(status == DONE)), n, int(np.sum(status == FAILED)))
-            _evaluate(client, spec, X, grid, path, status)
+            try:
+                _evaluate(client, spec, X, grid, path, status)
+            except OSError as exc:
+                raise _storage_error(exc, path, "writing a batch", f"{_committed(path)} batches finished before "
+                                     "are kept; the same command resumes") from None
         report = verify_store(path, spec)
         (log.info if report.ok else log.error)("%s", report.summary())
     if spec.sensitivity and spec.design in ("sobol", "morris"):
-        write_sensitivity(spec, path, X, run_dir, report)
+        try:
+            write_sensitivity(spec, path, X, run_dir, report)
+        except OSError as exc:
+            raise _storage_error(exc, run_dir / SENSITIVITY, "writing the sensitivity indices", "the store is "
+                                 "complete and kept; the same command computes them again") from None
     return _open(path, report)
+
+
+# errors of the file system rather than of vbi: the message says what was kept and how to go on
+STORAGE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO}
+
+
+def _storage_error(exc: OSError, path: Path, what: str, kept: str) -> Exception:
+    """A ConfigError for a write that the file system refused (``exc`` itself otherwise)."""
+    if exc.errno not in STORAGE_ERRNOS:
+        return exc
+    where = f" ({exc.filename})" if exc.filename else ""
+    fix = "free space on its device" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "make it writable"
+    return ConfigError(f"{path}: {exc.strerror or exc} while {what}{where}: {kept}. Then {fix} and run the "
+                       "same command again (or choose another hydra.run.dir)")
+
+
+def _committed(path: Path) -> int:
+    """The number of batch records of a store (its committed batches), read without zarr."""
+    try:
+        return sum(1 for e in os.scandir(path / MANIFEST) if e.name[:-5].isdigit() and e.name.endswith(".json"))
+    except OSError:
+        return 0
+
+
+def _discard(run_dir: Path, path: Path) -> None:
+    """``study.restart``: remove the run dir's store (any vbi study's) and ``sensitivity.nc``.
+
+    Each is first renamed aside in one step, so that the run dir never holds part of one; a
+    kill during the removal leaves a temporary that the next run removes."""
+    report = verify_store(path)
+    if report.state == "absent":
+        return
+    if report.state == "foreign":
+        raise ConfigError(f"study.restart=true discards only a vbi study store, and {report.message}")
+    for target in (run_dir / SENSITIVITY, path):
+        if target.exists():
+            aside = unique_tmp(target)
+            os.replace(target, aside)
+            remove_path(aside)
+    held = report.summary().splitlines()[0].split(": ", 1)[-1] if report.state == "checked" else report.state
+    log.warning("study.restart=true: discarded %s (%s) and started afresh", path, held)
 
 
 def _repair(spec: StudySpec, path: Path, X: np.ndarray, grid, report: VerifyReport) -> np.ndarray:
@@ -281,36 +353,98 @@ def _repair(spec: StudySpec, path: Path, X: np.ndarray, grid, report: VerifyRepo
                  len(report.unrecorded), ", ".join(map(report.batches, report.unrecorded)))
     for start in report.untrusted():
         reset_batch(path, start, report)
+    _remove_temporaries(path)
     return report.status if report.status is not None else np.zeros(X.shape[0], dtype=np.int8)
 
 
+def _remove_temporaries(path: Path) -> None:
+    """Remove what killed writes left beside the committed batches (after the untrusted ones are
+    reset): this process holds the run dir, and no batch of it runs yet."""
+    removed = remove_temporaries(path)
+    if removed:
+        log.info("%s: removed %d temporaries of interrupted writes: %s", path, len(removed),
+                 ", ".join(removed[:10]) + (" ..." if len(removed) > 10 else ""))
+
+
+class WorkersLost(ConfigError):
+    """The Dask workers died (or the scheduler went away) twice while batches were running."""
+
+
+def _lost_errors() -> tuple[type[BaseException], ...]:
+    """What a future raises when its task's worker or the scheduler is gone."""
+    import asyncio
+    import concurrent.futures
+
+    from distributed import KilledWorker
+    from distributed.client import FutureCancelledError
+    from distributed.comm import CommClosedError
+
+    return (KilledWorker, FutureCancelledError, CommClosedError, asyncio.CancelledError,
+            concurrent.futures.CancelledError)
+
+
 def _evaluate(client, spec: StudySpec, X: np.ndarray, grid, path: Path, status: np.ndarray) -> None:
+    """Run the batches with pending or failed samples; a batch whose workers died is submitted
+    once more (under a new key) when workers are back, then :class:`WorkersLost`."""
     from distributed import as_completed
 
     n, b = X.shape[0], spec.batch_size
     starts = [s for s in range(0, n, b) if np.any(status[s:s + b] != DONE)]
     resume = bool(np.any(status == DONE))
-    spec_f = client.scatter(spec, broadcast=True)       # shipped once, not with every task
-    grid_f = client.scatter(grid, broadcast=True) if grid is not None else None
     target = str(path) if spec.write_from == "workers" else None
-    futures = [client.submit(run_batch, spec_f, s, X[s:s + b], grid_f, target,
-                             resume and bool(np.any(status[s:s + b] == DONE)),
-                             key=f"vbi-batch-{spec.fingerprint}-{s}", retries=1, pure=False)
-               for s in starts]
     progress = Progress(n, int(np.sum(status == DONE)), spec.progress, spec.realizations)
     failed, first_errors = 0, []
-    for fut in as_completed(futures):
-        res = fut.result()
-        if target is None:
-            write_region(path, res["start"], res["arrays"], res["status"], res["error"])
-        failed += res["failed"]
-        first_errors += res["errors"]
-        progress.update(res["computed"])
+    lost_errors = _lost_errors()
+    for attempt in range(2):
+        # shipped once, not with every task; again after a loss: workers dying together lose the
+        # scattered copies, and every task that needs them is cancelled with them
+        spec_f = client.scatter(spec, broadcast=True, hash=not attempt)
+        grid_f = client.scatter(grid, broadcast=True, hash=not attempt) if grid is not None else None
+        suffix = f"-again{attempt}" if attempt else ""   # the lost tasks' keys may still name their errors
+        futures = {client.submit(run_batch, spec_f, s, X[s:s + b], grid_f, target,
+                                 resume and bool(np.any(status[s:s + b] == DONE)),
+                                 key=f"vbi-batch-{spec.fingerprint}-{s}{suffix}", retries=1, pure=False): s
+                   for s in starts}
+        lost, cause = [], None
+        for fut in as_completed(futures):
+            try:
+                res = fut.result()
+            except lost_errors as exc:     # the others still run to their end: no batch is written twice
+                lost.append(futures[fut])
+                cause = exc
+                continue
+            if target is None:
+                write_region(path, res["start"], res["arrays"], res["status"], res["error"])
+            failed += res["failed"]
+            first_errors += res["errors"]
+            progress.update(res["computed"])
+        if not lost:
+            break
+        starts = sorted(lost)
+        what = f"{type(cause).__name__}: {' '.join(str(cause).split())[:300]}"
+        if attempt == 0 and _workers_back(client, spec):
+            log.warning("%s: the Dask workers of %d batches died (%s); submitting them once more", path,
+                        len(starts), what)
+            continue
+        progress.close()
+        raise WorkersLost(f"{path}: the Dask workers died while running {len(starts)} batches ({what}); the "
+                          f"{_committed(path)} batches finished before are kept: run the same command again to "
+                          "resume") from None
     rate = progress.close()
     log.info("evaluated at %.1f runs/s", rate)
     if failed:
         log.warning("%d samples failed (recorded in the store's 'error' and rerun on resume); first: %s",
                     failed, "; ".join(f"sample {i}: {e}" for i, e in first_errors[:3]))
+
+
+def _workers_back(client, spec: StudySpec) -> bool:
+    """Whether the cluster has a worker again within the connect timeout (a LocalCluster's
+    nannies restart theirs)."""
+    try:
+        client.wait_for_workers(1, timeout=max(spec.connect_timeout, 10.0))
+        return True
+    except Exception:  # noqa: BLE001 - a timeout, or a scheduler that is gone
+        return False
 
 
 def write_sensitivity(spec: StudySpec, path: Path, X: np.ndarray, run_dir: Path,
@@ -408,8 +542,11 @@ def open_study(path: str | Path, verify: bool = True) -> xr.Dataset:
     ----------
     verify : check the store against its integrity records first (reads every file once).
         Samples of a damaged or unrecorded batch then read as pending, with NaN outputs and a
-        warning; ``attrs["verification"]`` is the check's first line.  A store written without
-        records opens with a warning that it cannot be verified.
+        warning; ``attrs["verification"]`` is the check's first line.  Only verified bytes are
+        read: a batch written after the check, or rewritten while it is read (a run of the study
+        going on), reads as pending too, and ``attrs["verification"]`` and a warning say that
+        the store is being written (by the holder of the run dir's lock).  A store written
+        without records opens with a warning that it cannot be verified.
 
     Raises
     ------
@@ -423,6 +560,12 @@ def open_study(path: str | Path, verify: bool = True) -> xr.Dataset:
     return _open(p, verify_store(p) if verify else None)
 
 
+def open_verified(path: str | Path, report: VerifyReport | None) -> xr.Dataset:
+    """Open the store at ``path`` (``study.zarr``) as :func:`open_study` does, given its
+    verification ``report`` (None: unverified, read as it is)."""
+    return _open(store_path(path), report)
+
+
 def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
     if report is not None:
         if report.state == "legacy":
@@ -430,13 +573,44 @@ def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
                           "verified", UserWarning, stacklevel=3)
         elif report.state != "checked" or report.template_bad:
             raise ConfigError(report.summary())
-    untrusted = report.untrusted() if report is not None and report.state == "checked" else []
-    if untrusted:
+    if report is None or report.state != "checked":
+        return _read(p)
+    if report.untrusted():
         warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
                       stacklevel=3)
+    # only what was verified is read: a batch that was not committed then, or that changed since (a run
+    # writing the store), reads as pending; the read is repeated until one saw no batch change
+    store = checked_store(p, report)
+    state = store.state
+    while True:
+        before = set(state.changed)
+        ds = _read(store)
+        if state.changed == before:
+            break
+        state.hide(state.changed_batches())
+    state.strict = True      # a history chunk read later that changed since raises, never reads as NaN
+    notes = []
+    if state.changed:
+        changed = sorted(state.changed_batches())
+        notes.append(f"{len(changed)} batches changed while read, read as pending")
+        warnings.warn(f"{p}: {len(changed)} batches changed while the store was read (a run of the study is "
+                      f"writing it): they read as pending: {', '.join(map(report.batches, changed[:10]))}",
+                      UserWarning, stacklevel=3)
+    who = writer(p.parent)
+    if who is not None:
+        notes.append(f"being written by {who}")
+        warnings.warn(f"{p} is being written by {who}: it is read as verified now, and samples of batches that "
+                      "are being written read as pending", UserWarning, stacklevel=3)
+    ds.attrs["verification"] = "; ".join([report.summary().splitlines()[0], *notes])
+    return ds
+
+
+def _read(source) -> xr.Dataset:
+    """The store at ``source`` (a path or a zarr store): factors as coordinates, the per-sample
+    variables loaded, the rest lazy."""
     # opened without dask: the small per-sample variables are read whole, one zarr read each (through
     # dask, one task per chunk, it takes three times as long); the rest become dask arrays on the store's chunks
-    ds = xr.open_zarr(masked_store(p, report) if untrusted else p, consolidated=True, chunks=None)
+    ds = xr.open_zarr(source, consolidated=True, chunks=None)
     factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
     ds = ds.set_coords([f for f in factors if f in ds.data_vars])
     small = {"sample", "parameter", "realization", "statistic"}
@@ -445,6 +619,4 @@ def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
     for var in ds.variables.values():      # after the assignments above, which replace variables
         if set(var.dims) <= small:
             var.load()
-    if report is not None and report.state == "checked":
-        ds.attrs["verification"] = report.summary().splitlines()[0]
     return ds

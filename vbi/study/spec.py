@@ -14,17 +14,17 @@ import json
 import logging
 import math
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import PRESET_GROUPS, RunSchema, available_presets, hydra_compose, preset
+from ..config import PRESET_GROUPS, RunSchema, available_presets, hydra_compose, plain_config, preset
 from ..results import HISTORIES, N_ORDERS, SCALARS, VARIABLES, validity_notes
 from ..system import GROUPS as REGISTRIES
 from ..system import build_system, check_run_keys
-from ..validate import ConfigError, get, has, parse_key, put, suggest
+from ..validate import ConfigError, check_keys, check_number, get, has, parse_key, put, suggest
 from .design import DESIGNS, Factor, n_samples
 from .realizations import DEFAULT_QUANTILE, DEFAULT_STATISTIC, STATISTICS, check_realizations, stats_name
 from .similarity import GROUP_KEYS, GROUP_NAMES, default_key, solve_key
@@ -86,6 +86,7 @@ class StudySchema:
     realizations: int = 1                 # track realizations per sample (seed + r); 1: the track as given
     statistic: str = DEFAULT_STATISTIC    # over the realizations, for the indices: mean | std | min | quantile | max
     quantile: float = DEFAULT_QUANTILE    # statistic: quantile (0 < q < 1)
+    restart: bool = False                 # discard the run dir's store (of any study) and start afresh
 
 
 @dataclass
@@ -119,17 +120,56 @@ def shipped_studies() -> list[str]:
 def study_file(name: str) -> Path:
     """The file of study ``name`` (a name, not a path), first found in :func:`study_dirs`; a
     file that shadows one of the same name further down the list is named in a warning."""
-    if not isinstance(name, str) or not name or not name.replace("_", "a").replace("-", "a").isalnum():
-        raise ConfigError(f"study = {name!r}: a study is named by its file name without .yaml (letters, digits, "
-                          f"_ and -; a file by its path: study.file=...); shipped studies: "
+    if (not isinstance(name, str) or not name or len(name) > 200
+            or not name.replace("_", "a").replace("-", "a").isalnum()):
+        shown = name if not isinstance(name, str) or len(name) <= 60 else f"{name[:40]}...({len(name)} characters)"
+        raise ConfigError(f"study = {shown!r}: a study is named by its file name without .yaml (at most 200 "
+                          f"letters, digits, _ and -; a file by its path: study.file=...); shipped studies: "
                           f"{', '.join(shipped_studies())}")
-    found = [d / f"{name}.yaml" for d in study_dirs() if (d / f"{name}.yaml").is_file()]
+    found = study_files(name)
     if len(found) > 1:
         log.warning("study %s: using %s (it shadows %s)", name, found[0], ", ".join(map(str, found[1:])))
     if found:
         return found[0]
     raise ConfigError(f"study = {name!r}: no such study file in {', '.join(map(str, study_dirs()))}; "
                       f"available: {', '.join(shipped_studies())}")
+
+
+def study_files(name: str) -> list[Path]:
+    """Every file of study ``name`` in :func:`study_dirs`, in the order they are searched."""
+    return [d / f"{name}.yaml" for d in study_dirs() if (d / f"{name}.yaml").is_file()]
+
+
+# what a study file may set under ``hydra``: where it writes.  Anything else there is Hydra's
+# machinery (callbacks, launchers, logging configs, the job's environment) that instantiates
+# objects or changes the process, and a study file is data, not code.
+HYDRA_KEYS_IN_STUDY_FILES = ("hydra.run.dir", "hydra.sweep.dir", "hydra.sweep.subdir")
+PYTHON_MODEL_ENV = "VBI_ALLOW_PYTHON_MODEL"
+
+
+def check_study_file(path: Path, node: DictConfig, shadows: bool = False) -> None:
+    """Refuse what a study file may not do by itself: set Hydra keys other than its output
+    dirs, grant itself ``study.allow_python_model``, or run code while it shadows a shipped
+    study of the same name (``shadows``)."""
+    hydra_node = node.get("hydra")
+    if hydra_node is not None:
+        keys = [f"hydra.{k}" for k in _leaf_keys(OmegaConf.to_container(hydra_node))] \
+            if isinstance(hydra_node, DictConfig) else ["hydra"]
+        bad = [k for k in keys if k not in HYDRA_KEYS_IN_STUDY_FILES]
+        if bad:
+            raise ConfigError(f"{path}: {', '.join(bad[:5])}: a study file may set only "
+                              f"{', '.join(HYDRA_KEYS_IN_STUDY_FILES)} under hydra (callbacks, launchers, "
+                              "logging and the job's environment are the command line's: give them there)")
+    st = node.study
+    if st.get("allow_python_model") is not None:
+        raise ConfigError(f"{path}: study.allow_python_model: a study file cannot grant itself the permission to "
+                          "run Python code; give study.allow_python_model=true on the command line (or set "
+                          f"{PYTHON_MODEL_ENV}=1) if you trust the file")
+    model = st.get("model", "vbi")
+    if shadows and model != "vbi":
+        raise ConfigError(f"{path}: study.model = {model!r}: this file shadows a shipped study of the same name, "
+                          "so it may not run Python code; rename it (and run it by its new name or with "
+                          "study.file=...)")
 
 
 def register_studies(names: list[str], files: dict[str, Path] | None = None) -> list[Path]:
@@ -150,6 +190,7 @@ def register_studies(names: list[str], files: dict[str, Path] | None = None) -> 
                               f"{' '.join(str(exc).split())})") from None
         if not isinstance(node, DictConfig) or not isinstance(node.get("study"), DictConfig):
             raise ConfigError(f"{path}: a study file needs a 'study:' section (see studies/README.md)")
+        check_study_file(path, node, shadows=name not in (files or {}) and len(study_files(name)) > 1)
         if not node.study.get("name"):
             node.study.name = name
         cs.store(group="study", name=name, node=node, package="_global_")
@@ -173,9 +214,7 @@ def compose_study(name: str, overrides: list[str] | None = None, file: str | Pat
         register_studies([name], {name: path})
     else:
         register_studies([name])
-    cfg = hydra_compose("study", [f"study={name}", *(overrides or [])])
-    plain = OmegaConf.to_container(cfg, resolve=True)
-    plain.pop("hydra", None)
+    plain = plain_config(hydra_compose("study", [f"study={name}", *(overrides or [])]))
     return OmegaConf.create(plain)
 
 
@@ -214,6 +253,9 @@ class StudySpec:
     # "group=name" -> the resolved content of each preset a factor's levels name: composed once
     # here, so that workers apply levels without starting Hydra (0.2 s per preset and worker)
     presets: dict = field(default_factory=dict)
+    # label -> {"file", "path", "sha256", "size"} of every input file the runs read (vbi.study.inputs)
+    inputs: dict = field(default_factory=dict)
+    restart: bool = False           # study.restart: discard the store of the run dir first
 
     def sample_config(self, values: dict[Factor, Any]) -> dict:
         """The run configuration of one sample (see :func:`apply_values`)."""
@@ -233,6 +275,9 @@ class StudySpec:
         # only when set: a study without realizations keeps the fingerprint (and store) it had
         if (self.realizations, self.statistic, self.quantile) != (1, DEFAULT_STATISTIC, DEFAULT_QUANTILE):
             ident.update(realizations=self.realizations, statistic=self.statistic, quantile=self.quantile)
+        # the contents of the input files, only when there are any: other studies keep their fingerprints
+        if self.inputs:
+            ident["inputs"] = {label: rec["sha256"] for label, rec in self.inputs.items()}
         return ident
 
     @property
@@ -243,6 +288,12 @@ class StudySpec:
 def _factor_identity(f: Factor) -> dict:
     # without a group, as before groups existed: those studies keep their fingerprints (and stores)
     return {k: v for k, v in f.__dict__.items() if not (k == "group" and v is None)}
+
+
+STUDY_KEYS = tuple(f.name for f in fields(StudySchema))
+FACTOR_KEYS = tuple(f.name for f in fields(FactorSchema))
+MAX_SEED = 2**32 - 1
+MAX_LEVELS = 10_000          # levels of one factor: a grid of more is a typo (a step of 1e-9)
 
 
 def _err(key: str, msg: str) -> ConfigError:
@@ -283,21 +334,35 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         raise _err("study.n", f"{n}: a Sobol design needs a power of 2 (e.g. {lo} or {2 * lo})")
     if design in ("morris", "lhs") and n < 2:
         raise _err("study.n", f"{n}: a {design} design needs n >= 2")
+    check_keys(st, STUDY_KEYS, "study", "a study")
+    for name, fs in (st.get("factors") or {}).items():
+        if isinstance(fs, dict):
+            check_keys(fs, FACTOR_KEYS, f"study.factors.{name}", "a factor")
     seed = st.get("seed", 0)
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise _err("study.seed", f"{seed!r}: must be an integer >= 0")
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
+        raise _err("study.seed", f"{seed!r}: must be an integer in [0, {MAX_SEED}] (2**32 - 1: the seeds numpy "
+                   "and the track generators take)")
+    levels = st.get("morris_levels", 4)
+    if design == "morris" and not (isinstance(levels, int) and not isinstance(levels, bool)
+                                   and 2 <= levels <= 100 and levels % 2 == 0):
+        raise _err("study.morris_levels", f"{levels!r}: must be an even integer in [2, 100] (the levels of the "
+                   "Morris grid; 4 is usual)")
+    timeout = st.get("connect_timeout", 10.0)
+    check_number("study.connect_timeout", timeout, gt=0, le=3600)
     model = st.get("model", "vbi")
     if model != "vbi":
-        if not st.get("allow_python_model"):
+        if not (st.get("allow_python_model") or os.environ.get(PYTHON_MODEL_ENV) == "1"):
             raise _err("study.model", f"{model!r} imports and runs Python code from this study file; "
-                       "set study.allow_python_model=true if you trust it")
+                       f"give study.allow_python_model=true on the command line (or set {PYTHON_MODEL_ENV}=1) "
+                       "if you trust it")
         python_model(model)   # import now: a typo fails before any work
     raw = st.get("factors") or {}
     if not raw:
         raise _err("study.factors", "a study needs at least one factor")
+    t_base = 0.0
     if model == "vbi":
         try:
-            build_system(base)
+            t_base = float(build_system(base).t[-1])
         except ConfigError as exc:
             raise ConfigError(f"the study's base run is invalid: {exc}") from None
     else:
@@ -337,13 +402,16 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
     hdt = st.get("history_dt", 0.002)
     if histories and not (isinstance(hdt, (int, float)) and hdt > 0):
         raise _err("study.history_dt", f"{hdt!r}: must be a time step > 0 [s]")
+    spec_n = n_samples(design, factors, n, bool(st.get("second_order")))
+    _check_design_size(spec_n, len(factors))
+    budget = check_number("study.max_store_gb", st.get("max_store_gb", 20.0), gt=0)
+    # first with the base run's duration: a far too large study is refused before its factor values are built
+    _check_store_size(spec_n, len(factors), outputs, histories, float(hdt), t_base, base, budget, realizations)
     t_max = 0.0
     if model == "vbi":
         for f in factors:
             t_max = max(t_max, _check_factor_values(f, base))
-    spec_n = n_samples(design, factors, n, bool(st.get("second_order")))
-    _check_store_size(spec_n, len(factors), outputs, histories, float(hdt), t_max, base,
-                      float(st.get("max_store_gb", 20.0)), realizations)
+    _check_store_size(spec_n, len(factors), outputs, histories, float(hdt), t_max, base, budget, realizations)
     batch = st.get("batch_size")
     if batch is None:
         batch = auto_batch_size(spec_n, realizations)
@@ -357,6 +425,8 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         raise _err("study.workers", f"{workers!r}: must be an integer >= 1")
     scheduler = st.get("scheduler") or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
     name = st.get("name") or "study"
+    from .inputs import input_files  # the files the runs read, hashed (inputs imports this module)
+
     return StudySpec(
         name=name, description=st.get("description", ""), design=design, n=n, seed=int(st.get("seed", 0)),
         second_order=bool(st.get("second_order", False)), morris_levels=int(st.get("morris_levels", 4)),
@@ -367,7 +437,8 @@ def load_study(cfg: DictConfig | dict) -> StudySpec:
         report=bool(st.get("report", True)), notes=str(st.get("notes") or ""), long_names=long_names,
         verify=bool(st.get("verify", False)), realizations=realizations, statistic=statistic, quantile=quantile,
         presets={f"{f.key}={lv}": preset(f.key, str(lv)) for f in factors if model == "vbi" and f.key in GROUPS
-                 for lv in f.levels})
+                 for lv in f.levels},
+        inputs=input_files(base, factors) if model == "vbi" else {}, restart=bool(st.get("restart", False)))
 
 
 RESERVED = ("sample", "time", "wheel", "car", "dof", "dof_units", "order", "parameter", "status", "error",
@@ -405,10 +476,14 @@ def _factor(name: str, fs: dict, design: str, base: dict, model: str) -> tuple[F
     units = fs.get("units") or (key_units(key) if model == "vbi" else "1")
     long_name = fs.get("long_name") or (f"{key} preset" if group else key)
     n_levels = fs.get("n_levels")
+    if n_levels is not None and not (isinstance(n_levels, int) and 1 <= n_levels <= MAX_LEVELS):
+        raise _err(f"{pre}.n_levels", f"{n_levels!r}: must be an integer, at most {MAX_LEVELS}")
     if kind == "levels":
         levels = [_freeze(v) for v in fs["levels"]]
         if not levels:
             raise _err(f"{pre}.levels", "empty: give at least one level")
+        if len(levels) > MAX_LEVELS:
+            raise _err(f"{pre}.levels", f"{len(levels)} levels: at most {MAX_LEVELS} per factor")
         seen = [json.dumps(_thaw(v), sort_keys=True) for v in map(_as_float, levels)]
         dup = sorted({fs["levels"][i] for i, k in enumerate(seen) if seen.count(k) > 1}, key=str)
         if dup:
@@ -494,6 +569,9 @@ def _stepped_factor(name: str, fs: dict, design: str, lo: float, hi: float, unit
     if fs.get("n_levels") is not None:
         raise _err(f"{pre}.n_levels", "give n_levels or step, not both")
     n = int(math.floor((hi - lo) / step + 1e-9))
+    if n + 1 > MAX_LEVELS:
+        raise _err(f"{pre}.step", f"{step:g} on [{lo:g}, {hi:g}] gives {n + 1:.4g} levels, more than {MAX_LEVELS} "
+                   "per factor: take a larger step")
     levels = [round(lo + i * step, 9) for i in range(n + 1)]
     if levels[-1] < hi - 1e-9:
         levels.append(hi)
@@ -617,6 +695,18 @@ def _check_store_size(n: int, n_factors: int, outputs, histories, history_dt: fl
         raise _err("study", f"{n:.4g} samples{each} x {per_sample:.4g} values would need about {need:.3g} GiB, more "
                    f"than study.max_store_gb = {budget_gb:g}: lower study.n{fewer} or the factor levels, keep fewer "
                    "histories or a coarser study.history_dt, or raise study.max_store_gb")
+
+
+MAX_SAMPLES = 2**27     # 134 million runs: weeks on a large cluster; the design alone takes gigabytes
+
+
+def _check_design_size(n: int, n_factors: int) -> None:
+    """Refuse a design the client could not hold: its matrix (and SALib's working copies) is
+    about ``3 n (D + 2)`` floats in memory, whatever ``study.max_store_gb`` allows on disk."""
+    need = 3 * 8.0 * n * (n_factors + 2) / 2**30
+    if n > MAX_SAMPLES:
+        raise _err("study", f"{n:.4g} samples (design matrix about {need:.3g} GiB in memory): at most "
+                   f"{MAX_SAMPLES:.4g} samples per study; lower study.n or the factor levels, or split the study")
 
 
 def apply_values(base: dict, values: dict[Factor, Any], presets: dict | None = None) -> dict:

@@ -36,10 +36,13 @@ creating and repairing a store write the same bytes.
 
 :func:`verify_store` checks a store against its records without decoding any chunk (blosc
 does not reject a truncated chunk: it decodes garbage).  A batch is trusted only if its record
-is readable and every file matches it.  A damaged or unrecorded batch reads as pending: on
-resume it is recomputed (:func:`reset_batch` removes its files first), and
-:func:`masked_store` hides its chunks from readers.  Damaged template files are rebuilt from
-the study definition, which determines them (:func:`repair_template`).
+is readable and every file matches it; a directory or a symbolic link where a file belongs is
+damage (a link is never followed).  A damaged or unrecorded batch reads as pending: on resume
+it is recomputed (:func:`reset_batch` removes its files first).  Readers go through
+:func:`checked_store`, which serves a batch's files only with the bytes the check accepted, so
+that a batch written or rewritten meanwhile (a run going on) reads as pending, not as chunks of
+two states.  Damaged template files are rebuilt from the study definition, which determines
+them (:func:`repair_template`).
 
 A store written before these records existed has no ``.manifest`` and no ``integrity``
 attribute: it is read with a warning that it cannot be verified, and is not resumed.
@@ -47,10 +50,14 @@ attribute: it is read with a warning that it cannot be verified, and is not resu
 from __future__ import annotations
 
 import asyncio
+import dataclasses
+import errno
 import hashlib
 import json
 import os
 import secrets
+import shutil
+import stat
 import subprocess
 import time
 from contextlib import nullcontext
@@ -64,6 +71,7 @@ from zarr.core.sync import sync as zarr_sync
 
 from .. import __version__
 from ..results import N_ORDERS, SIGN_CONVENTION
+from ..rundir import TEMPORARY
 from ..validate import ConfigError, get
 from .design import factor_values
 from .realizations import QUANTILE_METHOD, STATISTICS, STD_DDOF, stats_name
@@ -216,6 +224,8 @@ def template(spec: StudySpec, X: np.ndarray, time: np.ndarray | None) -> xr.Data
         "history_note": "histories are linearly interpolated on a common time grid; NaN after a run ends",
         "integrity": INTEGRITY,
     })
+    if spec.inputs:              # absent otherwise: a study without input files keeps its bytes
+        ds.attrs["input_files"] = json.dumps(spec.inputs, sort_keys=True)
     if spec.realizations > 1:     # absent otherwise: a study without realizations keeps its bytes
         ds.attrs.update({"realizations": spec.realizations, "statistic": spec.statistic, "quantile": spec.quantile,
                          "realization_note": "realization r sets every track seed to seed + r (realization 0: the "
@@ -251,13 +261,44 @@ def replace_atomically(path: Path, data: bytes) -> None:
 
 
 def file_digest(path: Path) -> dict | None:
-    """``{"size", "sha256"}`` of a file, None if there is none."""
+    """``{"size", "sha256"}`` of a regular file, None if there is none, and ``{"kind": ...}``
+    for anything else there: a directory, a symbolic link (never followed: what it points to
+    is outside the records), another kind of file, or a file that cannot be read."""
     try:
-        with open(path, "rb") as fh:
-            sha = hashlib.file_digest(fh, "sha256").hexdigest()
-            return {"sha256": sha, "size": os.fstat(fh.fileno()).st_size}
+        mode = os.lstat(path).st_mode
     except (FileNotFoundError, NotADirectoryError):
         return None
+    if not stat.S_ISREG(mode):
+        return {"kind": _kind(mode)}
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:       # replaced by a link since the lstat (ELOOP), or unreadable
+        return {"kind": "a symbolic link" if exc.errno == errno.ELOOP else f"unreadable ({exc.strerror})"}
+    with os.fdopen(fd, "rb") as fh:
+        try:
+            sha = hashlib.file_digest(fh, "sha256").hexdigest()
+        except OSError as exc:
+            return {"kind": f"unreadable ({exc.strerror})"}
+        return {"sha256": sha, "size": os.fstat(fh.fileno()).st_size}
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISLNK(mode):
+        return "a symbolic link"
+    return "not a regular file"
+
+
+def remove_path(path: Path) -> None:
+    """Remove whatever is at ``path``: a file, a symbolic link (not what it points to) or a
+    directory tree (a chunk replaced by a directory); nothing if there is nothing."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
 
 
 def _bytes_digest(data: bytes) -> dict:
@@ -302,6 +343,8 @@ def render_template(ds: xr.Dataset, batch: int) -> dict[str, bytes]:
     record = {"format": RECORD_FORMAT, "study": ds.attrs["study"], "fingerprint": ds.attrs["fingerprint"],
               "n_samples": int(ds.sizes["sample"]), "batch_size": int(batch), "batch_chunks": chunks,
               "files": {k: _bytes_digest(v) for k, v in files.items()}}
+    if "input_files" in ds.attrs:    # only then: the records of studies without input files keep their bytes
+        record["inputs"] = json.loads(ds.attrs["input_files"])
     files[TEMPLATE_RECORD] = _dumps(record)
     return files
 
@@ -347,6 +390,8 @@ def repair_template(path: Path, ds: xr.Dataset, batch: int, report: VerifyReport
     for key in sorted(targets, key=lambda k: (_is_metadata(k), k)):
         target = path / key
         if file_digest(target) != fresh["files"][key]:
+            if target.is_dir() and not target.is_symlink():
+                shutil.rmtree(target)         # os.replace cannot put a file over a directory
             target.parent.mkdir(parents=True, exist_ok=True)
             replace_atomically(target, files[key])
             rewritten.append(key)
@@ -391,66 +436,143 @@ async def _write_chunks(path: Path, start: int, stop: int, data: dict[str, np.nd
     time costs a round trip to it each, about 1.5 ms); ``status`` only once the others are written.
     Returns each array's (ndim, dimension separator, chunk length)."""
     names = [*data, "status"]
-    arrays = dict(zip(names, await asyncio.gather(*(
+    arrays = dict(zip(names, await _all(
         zarr.api.asynchronous.open_array(store=str(path), path=name, mode="r+", zarr_format=ZARR_FORMAT)
-        for name in names))))
+        for name in names)))
     region = slice(start, stop)
-    await asyncio.gather(*(arrays[name].setitem(region, value) for name, value in data.items()))
+    await _all(arrays[name].setitem(region, value) for name, value in data.items())
     await arrays["status"].setitem(region, status)
     return {name: (arr.ndim, arr.metadata.dimension_separator, arr.chunks[0]) for name, arr in arrays.items()}
+
+
+async def _all(coros) -> list:
+    """``asyncio.gather``, but every write has ended when one fails (a full disk): none is left
+    pending on zarr's loop to be destroyed with it, or to write after the batch has failed."""
+    results = await asyncio.gather(*coros, return_exceptions=True)
+    for r in results:
+        if isinstance(r, BaseException):
+            raise r
+    return results
 
 
 def reset_batch(path: Path, start: int, report: VerifyReport) -> None:
     """Make a batch pending: remove its record, its chunk files and temporaries of interrupted
     writes, so that its recomputation writes the same files as a first run (zarr would merge
     a partial last chunk with what it finds)."""
-    batch_record(path, start).unlink(missing_ok=True)
+    remove_path(batch_record(path, start))
     index = start // report.batch_size
     for pattern in report.template_record["batch_chunks"].values():
         chunk = path / pattern.format(index)
-        chunk.unlink(missing_ok=True)
+        remove_path(chunk)        # a file, or a link or directory in its place (damage)
         for stray in chunk.parent.glob(f"{index}.*.partial"):
             stray.unlink(missing_ok=True)
     for stray in (path / MANIFEST).glob(f".{start}.json.*.tmp"):
         stray.unlink(missing_ok=True)
 
 
-class MaskedStore(zarr.storage.WrapperStore):
-    """A read-only view of a store in which the ``hidden`` files read as absent, that is as
-    their fill value (NaN, pending, empty text): untrusted chunks are never decoded."""
+def remove_temporaries(path: Path) -> list[str]:
+    """Remove the temporaries of interrupted writes in a store (batch records being written,
+    :data:`vbi.rundir.TEMPORARY`, and zarr's partial chunks ``<i>.<hex>.partial``): only while no
+    batch of it runs, that is by the holder of the run dir's lock before it submits any.
+    Returns the files removed."""
+    removed = []
+    dirs = [path / MANIFEST, *(d for d in path.iterdir() if d.is_dir() and not d.name.startswith("."))]
+    for d in dirs:
+        with os.scandir(d) if d.is_dir() else nullcontext([]) as entries:
+            stray = [e.name for e in entries if TEMPORARY.match(e.name) or e.name.endswith(".partial")]
+        for name in stray:
+            remove_path(d / name)
+            removed.append(f"{d.name}/{name}")
+    return removed
 
-    def __init__(self, store, hidden=frozenset()):
+
+@dataclass(eq=False)
+class ReadState:
+    """What a :class:`CheckedStore` serves: ``hidden`` files read as absent; a batch file in
+    ``expected`` only with its recorded sha256 (None: the batch wrote none, it reads as absent);
+    ``changed`` collects the files that no longer match.  Shared by every copy of the store
+    that zarr makes."""
+
+    hidden: set[str]
+    expected: dict[str, dict | None]
+    keys: dict[str, int]                 # batch file -> first sample of its batch
+    changed: set[str] = field(default_factory=set)
+    strict: bool = False                 # once the small variables are read: a changed file raises
+
+    def changed_batches(self) -> set[int]:
+        return {self.keys[k] for k in self.changed}
+
+    def hide(self, starts: set[int]) -> None:
+        self.hidden |= {k for k, s in self.keys.items() if s in starts}
+
+
+class CheckedStore(zarr.storage.WrapperStore):
+    """A read-only view of a store that serves the batch files only as verified: the files of a
+    batch that was not committed when the store was verified read as absent (their fill value:
+    NaN, pending, empty text), and a committed batch's file only if its bytes still have the
+    recorded sha256.  A batch written or rewritten after the verification (a run of the study
+    going on) therefore reads as it was verified, never as chunks of two states."""
+
+    def __init__(self, store, state: ReadState):
         super().__init__(store)
-        self._hidden = frozenset(hidden)
+        self.state = state
 
     def _with_store(self, store):
-        return type(self)(store, self._hidden)
+        return type(self)(store, self.state)
 
     async def get(self, key, prototype, byte_range=None):
-        return None if key in self._hidden else await self._store.get(key, prototype, byte_range)
+        st = self.state
+        if key in st.hidden:
+            return None
+        if key not in st.expected:
+            return await self._store.get(key, prototype, byte_range)
+        want = st.expected[key]
+        if want is None:
+            return None
+        buf = await self._store.get(key, prototype)
+        if buf is None or _bytes_digest(buf.to_bytes()) != want:
+            if st.strict:
+                raise ConfigError(f"{key}: changed since the store was opened and verified (a run of the study "
+                                  "is writing it?); open the study again to read it")
+            st.changed.add(key)
+            return None
+        return buf if byte_range is None else await self._store.get(key, prototype, byte_range)
 
     async def get_partial_values(self, prototype, key_ranges):
         return [await self.get(key, prototype, byte_range) for key, byte_range in key_ranges]
 
     async def exists(self, key):
-        return key not in self._hidden and await self._store.exists(key)
+        st = self.state
+        if key in st.hidden or (key in st.expected and st.expected[key] is None):
+            return False
+        return await self._store.exists(key)
 
     async def _get_many(self, requests):
         for key, prototype, byte_range in requests:
             yield key, await self.get(key, prototype, byte_range)
 
 
-def masked_store(path: Path, report: VerifyReport) -> MaskedStore:
-    """The store with the chunk files of every untrusted batch hidden."""
+def checked_store(path: Path, report: VerifyReport) -> CheckedStore:
+    """The store as ``report`` verified it (:class:`CheckedStore`)."""
     patterns = report.template_record["batch_chunks"].values()
-    hidden = {pat.format(start // report.batch_size) for start in report.untrusted() for pat in patterns}
-    return MaskedStore(zarr.storage.LocalStore(str(path), read_only=True), hidden)
+    hidden, expected, keys = set(), {}, {}
+    for start in range(0, report.n_samples, report.batch_size):
+        files = {pat.format(start // report.batch_size) for pat in patterns}
+        keys.update(dict.fromkeys(files, start))
+        if start in report.records:
+            expected.update({k: report.records[start].get(k) for k in files})
+        else:
+            hidden |= files
+    return CheckedStore(zarr.storage.LocalStore(str(path), read_only=True), ReadState(hidden, expected, keys))
 
 
 # ---------------------------------------------------------------------- verification
 def _compare(path: Path, want: dict | None) -> str | None:
     """What is wrong with a file against its recorded digest (None: nothing)."""
     got = file_digest(path)
+    if got is not None and "kind" in got:
+        return (f"{got['kind']} where a file belongs (not trusted)" if want is not None
+                else f"unexpected: {got['kind']} (the batch wrote no such chunk)")
     if want is None:
         return None if got is None else "unexpected (the batch wrote no such chunk)"
     if got is None:
@@ -486,6 +608,8 @@ class VerifyReport:
         interrupted) or ``checked`` (records read; see the fields below).
     template_bad : template file -> what is wrong with it.
     committed : first samples of the batches whose files all match their records.
+    records : the digests of the files of each committed batch (what :class:`CheckedStore`
+        serves).
     damaged : first sample of a batch -> {file: what is wrong}.
     unrecorded : first samples of batches with chunk files but no record (an interrupted
         write, or a lost record): not trusted.
@@ -508,6 +632,7 @@ class VerifyReport:
     unrecorded: tuple[int, ...] = ()
     status: np.ndarray | None = None
     seconds: float = 0.0
+    records: dict[int, dict] = field(default_factory=dict)   # committed batch -> its files' digests
 
     @property
     def ok(self) -> bool:
@@ -586,10 +711,8 @@ def verify_store(path: str | Path, spec: StudySpec | None = None) -> VerifyRepor
     study = record["study"] if record else attrs.get("study")
     base = dict(path=p, study=study, fingerprint=fingerprint)
     if spec is not None and fingerprint is not None and fingerprint != spec.fingerprint:
-        return VerifyReport(state="other", message=(
-            f"{p} holds a different study ({study!r}, fingerprint {fingerprint}) than this one "
-            f"({spec.name!r}, {spec.fingerprint}): its design, factors, outputs or base run differ. "
-            "Nothing was changed; run in another dir (hydra.run.dir=...) or delete the store to start over"), **base)
+        stored = record.get("inputs") if record else _json_attr(attrs, "input_files")
+        return VerifyReport(state="other", message=_other_study(p, study, fingerprint, spec, stored), **base)
     if not ours:
         if fingerprint is None:
             return VerifyReport(state="foreign", message=(
@@ -635,10 +758,43 @@ def verify_store(path: str | Path, spec: StudySpec | None = None) -> VerifyRepor
             rep.damaged[start] = probs
         else:
             committed.append(start)
+            rep.records[start] = rec["files"]
     rep.committed, rep.unrecorded = tuple(committed), tuple(unrecorded)
-    rep.status = _committed_status(p, n, b, committed)
+    rep.status = _committed_status(p, rep)
     rep.seconds = time.perf_counter() - t0
     return rep
+
+
+RESTART = ("Nothing was changed; run with study.restart=true to discard the store and start afresh, or in "
+           "another run dir (hydra.run.dir=...)")
+
+
+def _json_attr(attrs: dict, name: str):
+    try:
+        return json.loads(attrs[name]) if name in attrs else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _other_study(p: Path, study, fingerprint: str, spec: StudySpec, stored) -> str:
+    """Why the store at ``p`` is not of ``spec``: its input files changed (named one by one) if
+    everything else is the same, else a different study."""
+    from .inputs import changed_inputs, valid_record
+
+    stored = stored if valid_record(stored) else {}
+    if stored or spec.inputs:
+        lines = changed_inputs(stored, spec.inputs)
+        if stored and lines and dataclasses.replace(spec, inputs=stored).fingerprint == fingerprint:
+            return (f"{p}: its samples were computed from input files that have changed since:\n  "
+                    + "\n  ".join(lines) + f"\n{RESTART}")
+        if not stored and dataclasses.replace(spec, inputs={}).fingerprint == fingerprint:
+            files = ", ".join(f"{k} = {r['path']}" for k, r in spec.inputs.items())
+            return (f"{p} was written by a vbi that did not record the contents of input files, and this study "
+                    f"reads {files}: whether they changed since cannot be told, so the store is not resumed. "
+                    f"{RESTART}")
+    return (f"{p} holds a different study ({study!r}, fingerprint {fingerprint}) than this one "
+            f"({spec.name!r}, {spec.fingerprint}): its design, factors, outputs, base run or input files differ. "
+            f"{RESTART}")
 
 
 def _interrupted_writes(p: Path, patterns: dict[str, str], b: int) -> set[int]:
@@ -657,16 +813,14 @@ def _interrupted_writes(p: Path, patterns: dict[str, str], b: int) -> set[int]:
     return found
 
 
-def _committed_status(p: Path, n: int, b: int, committed: list[int]) -> np.ndarray | None:
-    status = np.full(n, PENDING, dtype=np.int8)
-    if not committed:
+def _committed_status(p: Path, report: VerifyReport) -> np.ndarray | None:
+    """Per-sample status decoded from the verified bytes only: a batch that is not committed, or
+    whose status chunk changed since it was hashed (a run rewriting it), reads as pending."""
+    status = np.full(report.n_samples, PENDING, dtype=np.int8)
+    if not report.committed:
         return status
     try:
-        arr = zarr.open_group(str(p), mode="r", zarr_format=ZARR_FORMAT)["status"]
-        if len(committed) == -(-n // b):
-            return np.asarray(arr[:], dtype=np.int8)
-        for start in committed:     # only verified chunks are decoded
-            status[start:start + b] = arr[start:start + b]
+        arr = zarr.open_group(checked_store(p, report), mode="r", zarr_format=ZARR_FORMAT)["status"]
+        return np.asarray(arr[:], dtype=np.int8)
     except Exception:  # noqa: BLE001 - damaged metadata: the caller sees it in template_bad
         return None
-    return status

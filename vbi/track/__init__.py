@@ -21,12 +21,16 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from ..bounds import MAX_FEATURE_HEIGHT, out_of_memory
 from ..newmark import LOOP_MATH
 from ..registry import Registry
 from ..validate import ConfigError, Node, check_number
 
+#: The range of a bump's, ramp's or step's height [m] (:data:`vbi.bounds.MAX_FEATURE_HEIGHT`).
+HEIGHT = {"ge": -MAX_FEATURE_HEIGHT, "le": MAX_FEATURE_HEIGHT}
 #: Keys of an added profile that belong to the whole track, not to one of its parts.
 TRACK_ONLY_KEYS = ("add", "run_in")
+MAX_RUN_IN = 1.0e5      # [m] 100 km of approach: far more than any run needs to settle
 
 
 class ProfileRegistry(Registry):
@@ -344,10 +348,13 @@ def build_profile(cfg: dict) -> Profile:
     """The validated profile of a plain run configuration (``cfg["track"]``): the main profile,
     plus those of ``track.add`` (a :class:`SumProfile`), carrying ``track.run_in``."""
     node = Node(cfg.get("track"), "track")
-    main = PROFILES.select(node).build(node)          # select also checks the added nodes' keys
-    added = [PROFILES.get(item.get("type"), item.key("type")).build(item) for item in added_nodes(node)]
+    try:
+        main = PROFILES.select(node).build(node)          # select also checks the added nodes' keys
+        added = [PROFILES.get(item.get("type"), item.key("type")).build(item) for item in added_nodes(node)]
+    except MemoryError:
+        raise out_of_memory("building the track profile") from None
     profile = SumProfile((main, *added)) if added else main
-    run_in = check_number(node.key("run_in"), node.get("run_in", 0.0), ge=0)
+    run_in = check_number(node.key("run_in"), node.get("run_in", 0.0), ge=0, le=MAX_RUN_IN)
     # profiles are cached and shared: a run-in makes a copy (the arrays are shared, not copied)
     return dataclasses.replace(profile, run_in=run_in) if run_in else profile
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validate import ConfigError, Node
-from . import Profile, check_feature, check_field, path_message
+from . import HEIGHT, Profile, check_feature, check_field, path_message
 
 KEYS = ("start_x", "length", "height")
 
@@ -37,7 +37,7 @@ class Bump(Profile):
     def __post_init__(self) -> None:
         check_field(self, "start_x")
         check_field(self, "length", gt=0)
-        check_field(self, "height")            # 0 is a flat track: a study may sweep through it
+        check_field(self, "height", **HEIGHT)  # 0 is a flat track: a study may sweep through it
 
     def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         x = np.asarray(x, dtype=float)

@@ -6,7 +6,10 @@ Comma-separated text (UTF-8): blank lines and lines starting with ``#`` are skip
 other line is the header and must name the columns ``x`` (position [m] from the bridge entrance,
 negative before it) and ``r`` (the profile, positive downward, in ``track.unit``: ``m`` or ``mm``);
 other columns are allowed and ignored.  Every data line has as many fields as the header, ``x``
-and ``r`` finite numbers, ``x`` strictly increasing; at least 4 data lines.  A relative
+and ``r`` finite numbers, ``x`` strictly increasing; at least 4 data lines.  Bounds
+(:mod:`vbi.bounds`): ``|x| <= MAX_TRACK_X`` (100 km), ``|r| <= MAX_PROFILE`` (0.1 m: measured
+irregularities are millimetres to centimetres; remove a grade or a level datum first) and a file
+of at most ``MAX_TABLE_BYTES`` (64 MiB), checked before it is read.  A relative
 ``track.file`` is relative to the current directory; ``pkg://<package>/<path>`` names a file
 shipped inside an installed Python package (the preset's example).  A malformed file is a
 ConfigError naming the key, the file and the line.
@@ -44,6 +47,7 @@ import numpy as np
 from scipy import signal
 from scipy.interpolate import CubicSpline
 
+from ..bounds import MAX_PROFILE, MAX_TRACK_X
 from ..tables import Columns, data_file, read_columns
 from ..validate import ConfigError, Node
 from . import Profile, path_message, readonly
@@ -53,6 +57,7 @@ KEYS = ("file", "unit", "omega_l", "omega_u")
 UNITS = {"m": 1.0, "mm": 1e-3}
 MIN_POINTS = 4          # a cubic spline with not-a-knot ends needs 4 points
 FILTER_ORDER = 4
+MAX_FILTER_POINTS = 10**7   # the band-pass's uniform grid: 80 MB an array, a few of them at once
 _CACHE_SIZE = 16
 
 
@@ -107,28 +112,36 @@ class MeasuredProfile(Profile):
                               f"{path_message(x_min, x_max)}; the file must cover it")
 
 
-def read_file(file: str, key: str = "track.file") -> tuple[np.ndarray, np.ndarray]:
-    """Columns ``x`` [m] and ``r`` [file unit] of a profile file, read-only.
+def read_file(file: str, key: str = "track.file", unit: str = "m") -> tuple[np.ndarray, np.ndarray]:
+    """Columns ``x`` [m] and ``r`` [``unit``] of a profile file, read-only.
 
-    Parsed once per (path, modification time, size): a study's samples share one read, and an
-    edited file is read again.  Raises ConfigError naming ``key``, the file and the line.
+    Parsed once per (path, modification time, size, unit): a study's samples share one read, and
+    an edited file is read again.  Raises ConfigError naming ``key``, the file and the line.
     """
     path = data_file(file, key)
     st = path.stat()
     try:
-        return _read(str(path), st.st_mtime_ns, st.st_size)
+        return _read(str(path), st.st_mtime_ns, st.st_size, unit)
     except ConfigError as exc:
         raise ConfigError(f"{key} = {file!r}: {exc}") from None
 
 
 @lru_cache(maxsize=_CACHE_SIZE)
-def _read(path: str, mtime_ns: int, size: int) -> tuple[np.ndarray, np.ndarray]:
+def _read(path: str, mtime_ns: int, size: int, unit: str = "m") -> tuple[np.ndarray, np.ndarray]:
+    r_max = MAX_PROFILE / UNITS[unit]
+
     def increasing(row: list[float], texts: list[str], n: int, so_far: Columns) -> None:
         xs = so_far.values["x"]
         if xs and row[0] <= xs[-1]:
             what = "repeats" if row[0] == xs[-1] else "is below"
             raise ConfigError(f"line {n}: x = {texts[0]} {what} x = {xs[-1]!r} of line {so_far.lines[-1]}; x must "
                               "increase strictly")
+        if not abs(row[0]) <= MAX_TRACK_X:
+            raise ConfigError(f"line {n}: x = {texts[0]}: must be within +-{MAX_TRACK_X:g} m of the bridge entrance")
+        if not abs(row[1]) <= r_max:
+            raise ConfigError(f"line {n}: r = {texts[1]} {unit}: |r| must be <= {r_max:g} {unit} ({MAX_PROFILE:g} m; "
+                              "measured irregularities are millimetres to centimetres: is track.unit right? a "
+                              "grade or a level datum must be removed from the file first)")
 
     cols = read_columns(Path(path), ("x", "r"), all_unique=True, check_row=increasing)
     if not cols.has_header:
@@ -146,8 +159,13 @@ def band_pass(x: np.ndarray, r: np.ndarray, omega_l: float | None, omega_u: floa
               prefix: str = "track") -> tuple[np.ndarray, np.ndarray]:
     """Zero-phase Butterworth band-pass of ``r(x)`` (see the module notes): the uniform grid [m]
     at the median spacing of ``x`` and the filtered profile on it."""
-    n = int(round((x[-1] - x[0]) / float(np.median(np.diff(x))))) + 1
-    xu = np.linspace(x[0], x[-1], n)
+    n = round((x[-1] - x[0]) / float(np.median(np.diff(x)))) + 1
+    if n > MAX_FILTER_POINTS:
+        raise ConfigError(f"{prefix}.file: the band-pass resamples the record at its median spacing "
+                          f"{float(np.median(np.diff(x))):.3g} m: {n:.3g} points over [{x[0]:g}, {x[-1]:g}] m, more "
+                          f"than {MAX_FILTER_POINTS:g}; sample the file more evenly or cut it to the wheels' path, "
+                          f"or set {prefix}.omega_l and {prefix}.omega_u to null (no filter)")
+    xu = np.linspace(x[0], x[-1], int(n))
     ru = CubicSpline(x, r)(xu)
     h = xu[1] - xu[0]
     nyquist = math.pi / h
@@ -169,7 +187,7 @@ def measured_profile(file: str, unit: str = "m", omega_l: float | None = None, o
                      prefix: str = "track") -> MeasuredProfile:
     """The profile of a CSV file (``r`` in ``unit``), band-passed to ``[omega_l, omega_u]`` [rad/m]
     where given; ``prefix`` names the configuration keys in messages."""
-    x, r = read_file(file, f"{prefix}.file")
+    x, r = read_file(file, f"{prefix}.file", unit)
     dx = float(np.median(np.diff(x)))
     r = r * UNITS[unit]
     if omega_l is not None or omega_u is not None:

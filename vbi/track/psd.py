@@ -63,6 +63,8 @@ import numpy as np
 from ..validate import ConfigError, Node
 from . import GridProfile, readonly
 
+MAX_SEED = 2**63 - 1           # numpy's generators take any integer; a larger one is a typo
+MAX_WAVENUMBER = 1.0e3         # [rad/m] upper band limit: wavelengths of 6 mm and up
 KEYS = ("family", "irregularity_class", "seed", "omega_l", "omega_u", "n_harmonics")
 
 #: Irregularity classes (thesis Table A-1): ``A_v`` in m^2 rad/m, ``Omega_r`` and
@@ -140,9 +142,10 @@ def _check_band(omega_l, omega_u) -> tuple[float, float]:
         hi = float(omega_u)
     except (TypeError, ValueError):
         hi = math.nan
-    if not (math.isfinite(hi) and hi > lo):
+    if not (math.isfinite(hi) and lo < hi <= MAX_WAVENUMBER):
         raise ValueError(
-            f"track.omega_u = {omega_u!r}: must be a finite number > track.omega_l = {lo!r} (rad/m)"
+            f"track.omega_u = {omega_u!r}: must be a finite number > track.omega_l = {lo!r} and <= "
+            f"{MAX_WAVENUMBER:g} (rad/m; a wavelength of 6 mm, below any wheel's contact patch)"
         )
     return lo, hi
 
@@ -241,6 +244,17 @@ _EDGE_TOL = 1e-9  # absorb floating-point rounding when a band edge is an exact 
 
 def _n_max(omega_l: float, omega_u: float, n_harmonics: int) -> int:
     return math.floor(omega_u / ((omega_u - omega_l) / n_harmonics) + _EDGE_TOL)
+
+
+def max_harmonics(omega_l: float, omega_u: float, n_grid: int = N_GRID) -> int:
+    """The largest ``n_harmonics`` for the band whose highest harmonic index ``n_max`` stays below
+    the Nyquist index of a grid of ``n_grid`` points (``n_grid > 2 n_max``)."""
+    n = max(1, math.floor((n_grid // 2) * (omega_u - omega_l) / omega_u))   # n_max is about n omega_u / band
+    while n > 1 and 2 * _n_max(omega_l, omega_u, n) >= n_grid:
+        n -= 1
+    while 2 * _n_max(omega_l, omega_u, n + 1) < n_grid:
+        n += 1
+    return n
 
 
 def _harmonic_indices(omega_l: float, omega_u: float, n_harmonics: int) -> tuple[float, np.ndarray]:
@@ -388,11 +402,18 @@ def build(node: Node) -> GridProfile:
         where = f" (family {family})" if family != "thesis" else ""
         raise ConfigError(f"{node.key('irregularity_class')} = {node.get('irregularity_class')!r}: must be one of "
                           f"{', '.join(str(c) for c in classes)}{where}")
+    omega_l = node.number("omega_l", gt=0, default=OMEGA_L)
+    omega_u = node.number("omega_u", gt=0, default=OMEGA_U)
+    n_harmonics = node.integer("n_harmonics", ge=1, default=N_HARMONICS)
+    if omega_u > omega_l and n_harmonics > (limit := max_harmonics(omega_l, omega_u)):
+        # the grid is not a key: the harmonics must fit the fixed one, so the message names n_harmonics
+        raise ConfigError(f"{node.key('n_harmonics')} = {n_harmonics}: must be <= {limit} for the band "
+                          f"[{omega_l:g}, {omega_u:g}] rad/m: the profile is tabulated on {N_GRID} points over its "
+                          f"period, which hold harmonics up to index {(N_GRID - 1) // 2}, and the highest is "
+                          f"n_harmonics x omega_u / (omega_u - omega_l)")
     try:
         return generate_profile(
-            cls, node.integer("seed", ge=0, default=0), node.number("omega_l", gt=0, default=OMEGA_L),
-            node.number("omega_u", gt=0, default=OMEGA_U), node.integer("n_harmonics", ge=1, default=N_HARMONICS),
-            family=family)
+            cls, node.integer("seed", ge=0, le=MAX_SEED, default=0), omega_l, omega_u, n_harmonics, family=family)
     except ValueError as exc:
         # generate_profile names the keys track.<key>; an added profile's are <prefix>.<key>
         raise ConfigError(str(exc).replace("track.", f"{node.prefix}.")) from None

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validate import ConfigError, Node
-from . import Profile, check_feature, check_field
+from . import HEIGHT, Profile, check_feature, check_field
 
 KEYS = ("start_x", "end_x", "height")
 
@@ -31,7 +31,8 @@ class Ramp(Profile):
 
     def __post_init__(self) -> None:
         for name in KEYS:
-            check_field(self, name)            # finite numbers; height 0 is a flat track
+            # finite numbers; height 0 is a flat track, and no wheel climbs MAX_FEATURE_HEIGHT
+            check_field(self, name, **(HEIGHT if name == "height" else {}))
         if not self.end_x > self.start_x:
             raise ConfigError(f"{self.prefix}.end_x = {self.end_x!r}: must be a number > "
                               f"{self.prefix}.start_x = {self.start_x!r} [m]")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validate import Node
-from . import Profile, check_feature, check_field
+from . import HEIGHT, Profile, check_feature, check_field
 
 KEYS = ("start_x", "height")
 
@@ -29,7 +29,8 @@ class Step(Profile):
 
     def __post_init__(self) -> None:
         for name in KEYS:
-            check_field(self, name)            # finite numbers; height 0 is a flat track
+            # finite numbers; height 0 is a flat track, and no wheel climbs MAX_FEATURE_HEIGHT
+            check_field(self, name, **(HEIGHT if name == "height" else {}))
 
     def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         x = np.asarray(x, dtype=float)

@@ -16,11 +16,24 @@ from functools import cached_property
 
 import numpy as np
 
+from ..bounds import (
+    MAX_AXLE_LOAD,
+    MAX_AXLES,
+    MAX_VEHICLE_LENGTH,
+    bounded,
+    budget_of,
+    inertia,
+    mass,
+    memory_budget,
+    out_of_memory,
+)
 from ..contact import DEFAULT_WHEEL_RADIUS, LAWS, ContactLaw, hertz_constant
 from ..registry import Registry
-from ..validate import ConfigError, Node, check_number
+from ..validate import ConfigError, Node
 
 GRAVITY = 9.81  # m/s^2, as in the thesis
+#: What the bound of an axle's distance behind the leading one is, for messages.
+LENGTH_NOTE = "a distance behind the leading axle in m; the longest trains run are 7.3 km long"
 CONTACT_KEYS = ("contact", "hertz_constant", "wheel_radius", "contact_stiffness", "contact_damping")
 VEHICLES = Registry("vehicle type", "vehicle", __name__, ("build",), common=("type", "name", *CONTACT_KEYS))
 
@@ -153,11 +166,34 @@ def axle_offsets(node: Node, k: str = "axle_offsets") -> list[float]:
     offs = node.get(k)
     if not isinstance(offs, list) or not offs:
         raise ConfigError(f"{node.key(k)} = {offs!r}: must be a non-empty list of distances >= 0 [m]")
-    vals = [check_number(f"{node.key(k)}[{i}]", x, ge=0) for i, x in enumerate(offs)]
+    check_axle_count(len(offs), node.key(k))
+    vals = [bounded(f"{node.key(k)}[{i}]", x, LENGTH_NOTE, ge=0, le=MAX_VEHICLE_LENGTH) for i, x in enumerate(offs)]
     if vals[0] != 0 or any(b < a for a, b in zip(vals, vals[1:])):
         raise ConfigError(f"{node.key(k)} = {offs!r}: must start at 0 and not decrease "
                           "(distances behind the leading axle)")
     return vals
+
+
+def check_axle_count(n: int, key: str) -> None:
+    """Refuse more than :data:`~vbi.bounds.MAX_AXLES` axles (``key`` gives them), before any
+    array of that size is formed."""
+    if n > MAX_AXLES:
+        raise ConfigError(f"{key}: {n} axles, more than {MAX_AXLES} (the longest trains run have about 2800); "
+                          "model the part of the traffic that can be on the bridge at once")
+
+
+def bounded_key(node: Node, k: str) -> float:
+    """A key > 0 of a vehicle node, bounded by what it is: masses (``*_mass``) by
+    :data:`~vbi.bounds.MAX_MASS`, inertias (``*_inertia``) by :data:`~vbi.bounds.MAX_INERTIA`,
+    lengths (``*_distance``, ``half_*``) by :data:`~vbi.bounds.MAX_VEHICLE_LENGTH`; others
+    (stiffnesses) only > 0."""
+    if k.endswith("_mass"):
+        return mass(node.key(k), node.get(k))
+    if k.endswith("_inertia"):
+        return inertia(node.key(k), node.get(k))
+    if k.endswith("_distance") or k.startswith("half_"):
+        return bounded(node.key(k), node.get(k), "a length in m", gt=0, le=MAX_VEHICLE_LENGTH)
+    return node.number(k, gt=0)
 
 
 def contact_law(node: Node) -> ContactLaw:
@@ -170,10 +206,29 @@ def contact_law(node: Node) -> ContactLaw:
                       node.number("contact_damping", ge=0, default=0.0))
 
 
+def check_static_loads(vehicle: Vehicle) -> None:
+    """Refuse a vehicle whose static wheel loads exceed :data:`~vbi.bounds.MAX_AXLE_LOAD` (its
+    masses are each within their bounds, but too much of them rests on one wheel)."""
+    if vehicle.forces is not None or not vehicle.n_dofs:
+        return                      # moving forces: each load is checked as it is read
+    _, loads = vehicle.reference_state()
+    worst = int(np.argmax(loads))
+    if not loads[worst] <= MAX_AXLE_LOAD:
+        raise ConfigError(f"vehicle: wheel {worst} carries a static load of {loads[worst]:.4g} N, more than "
+                          f"{MAX_AXLE_LOAD:g} N (the heaviest axles in service carry about 0.4 MN); check the "
+                          "masses of the vehicle (vehicle.body_mass, vehicle.mass, ... in kg)")
+
+
 def build_vehicle(cfg: dict) -> Vehicle:
     """The validated vehicle of a plain run configuration (``cfg["vehicle"]``)."""
     node = Node(cfg.get("vehicle"), "vehicle")
-    vehicle = VEHICLES.select(node).build(node)
+    # a train estimates its dense matrices against the run's budget (a solver key)
+    with memory_budget(budget_of(cfg)):
+        try:
+            vehicle = VEHICLES.select(node).build(node)
+        except MemoryError:
+            raise out_of_memory("building the vehicle model") from None
+    check_static_loads(vehicle)
     law = contact_law(node)
     if law.rigid:
         return vehicle

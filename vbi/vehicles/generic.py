@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..bounds import MAX_INERTIA, MAX_MASS
 from ..validate import ConfigError, Node
 from . import GRAVITY, Vehicle, default_spacings
 from . import axle_offsets as checked_offsets
@@ -56,6 +57,10 @@ def build(node: Node) -> Vehicle:
     if any(m.shape[0] != n for m in mats.values()):
         raise ConfigError(f"{node.key('mass')}, {node.key('damping')}, {node.key('stiffness')}: must all be "
                           "n x n with the same n")
+    big = np.abs(mats["mass"]).max()
+    if big > MAX_INERTIA:
+        raise ConfigError(f"{node.key('mass')}: an entry of {big:.4g} in magnitude, more than {MAX_INERTIA:g} (masses "
+                          f"in kg, up to {MAX_MASS:g}, and inertias in kg m^2); check the units")
     if np.any(np.linalg.eigvalsh(mats["mass"]) <= 0):
         raise ConfigError(f"{node.key('mass')}: must be positive definite")
     if np.any(np.linalg.eigvalsh(mats["stiffness"]) < -1e-9 * np.abs(mats["stiffness"]).max()):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..validate import Node
-from . import GRAVITY, Vehicle, assemble
+from . import GRAVITY, Vehicle, assemble, bounded_key
 
 DOFS = ("body_bounce", "body_pitch", "front_wheel", "rear_wheel")
 POSITIVE = ("body_mass", "body_inertia", "front_wheel_mass", "rear_wheel_mass", "front_stiffness",
@@ -40,5 +40,5 @@ def half_car(body_mass: float, body_inertia: float, front_wheel_mass: float, rea
 
 
 def build(node: Node) -> Vehicle:
-    kw = {k: node.number(k, gt=0) for k in POSITIVE} | {k: node.number(k, ge=0) for k in NON_NEGATIVE}
+    kw = {k: bounded_key(node, k) for k in POSITIVE} | {k: node.number(k, ge=0) for k in NON_NEGATIVE}
     return half_car(**kw)

@@ -29,6 +29,7 @@ import dataclasses
 
 import numpy as np
 
+from ..bounds import MAX_AXLES, MAX_VEHICLE_LENGTH, axle_load, bounded
 from ..validate import ConfigError, Node
 from . import Vehicle
 from .moving_force import moving_force
@@ -56,10 +57,12 @@ def hslm(N: int, D: float, d: float, P: float) -> Vehicle:
 
 
 def build(node: Node) -> Vehicle:
-    N = node.integer("coaches", ge=1)
-    D = node.number("coach_length", gt=0)
-    d = node.number("bogie_spacing", gt=0)
-    P = node.number("axle_load", gt=0)
+    # 2 N + 14 axles: the coaches are bounded by the axles a vehicle may have
+    N = bounded(node.key("coaches"), node.get("coaches"), f"the train has 2 N + 14 axles, at most {MAX_AXLES}", ge=1,
+                le=(MAX_AXLES - 14) // 2, integer=True)
+    D, d = (bounded(node.key(k), node.get(k), "a length in m", gt=0, le=MAX_VEHICLE_LENGTH / 100)
+            for k in ("coach_length", "bogie_spacing"))
+    P = axle_load(node.key("axle_load"), node.get("axle_load"))
     if not D > COUPLING - POWER_CAR[-1] + 1.5 * d:
         raise ConfigError(f"{node.key('coach_length')} = {D:g}: must be > {END_GAP / 2:g} + 1.5 "
                           f"{node.key('bogie_spacing')} = {END_GAP / 2 + 1.5 * d:g} m, or the end coach's bogie "

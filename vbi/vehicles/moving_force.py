@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validate import ConfigError, Node, check_number
+from ..bounds import axle_load
+from ..validate import ConfigError, Node
 from . import Vehicle, default_spacings
 from . import axle_offsets as checked_offsets
 
@@ -26,5 +27,6 @@ def build(node: Node) -> Vehicle:
     forces = force if isinstance(force, list) else [force] * len(offs)
     if len(forces) != len(offs):
         raise ConfigError(f"{node.key('force')} = {force!r}: must be a scalar or one value per axle ({len(offs)})")
-    forces = [check_number(f"{node.key('force')}[{i}]", f, gt=0) for i, f in enumerate(forces)]
+    forces = [axle_load(f"{node.key('force')}[{i}]" if isinstance(force, list) else node.key("force"), f)
+              for i, f in enumerate(forces)]
     return moving_force(forces, offs)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..validate import ConfigError, Node
-from . import GRAVITY, Vehicle, assemble
+from . import GRAVITY, Vehicle, assemble, bounded_key
 
 DOFS = ("body_bounce", "body_pitch", "bogie1_bounce", "bogie1_pitch", "bogie2_bounce",
         "bogie2_pitch", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
@@ -44,7 +44,7 @@ def rail_car_10dof(body_mass: float = 34230.0, body_inertia: float = 1.624e6, bo
 
 
 def build(node: Node) -> Vehicle:
-    kw = {k: node.number(k, gt=0) for k in POSITIVE} | {k: node.number(k, ge=0) for k in NON_NEGATIVE}
+    kw = {k: bounded_key(node, k) for k in POSITIVE} | {k: node.number(k, ge=0) for k in NON_NEGATIVE}
     if kw["half_wheelbase"] >= kw["half_bogie_distance"]:
         raise ConfigError(f"{node.key('half_wheelbase')} = {kw['half_wheelbase']}: must be < "
                           f"{node.key('half_bogie_distance')} = {kw['half_bogie_distance']}")

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..bounds import mass
 from ..validate import Node
 from . import GRAVITY, Vehicle, assemble
 
@@ -22,5 +23,6 @@ def sprung_mass(body_mass: float = 5750.0, wheel_mass: float = 0.01, stiffness: 
 
 
 def build(node: Node) -> Vehicle:
-    return sprung_mass(body_mass=node.number("body_mass", gt=0), wheel_mass=node.number("wheel_mass", gt=0),
+    return sprung_mass(body_mass=mass(node.key("body_mass"), node.get("body_mass")),
+                       wheel_mass=mass(node.key("wheel_mass"), node.get("wheel_mass")),
                        stiffness=node.number("stiffness", gt=0), damping=node.number("damping", ge=0))

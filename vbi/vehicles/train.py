@@ -24,10 +24,13 @@ import json
 
 import numpy as np
 
+from ..bounds import MAX_CARS, MAX_VEHICLE_LENGTH, bounded, check_memory
 from ..validate import ConfigError, Node, check_number
-from . import CONTACT_KEYS, VEHICLES, Vehicle, default_spacings
+from . import CONTACT_KEYS, VEHICLES, Vehicle, check_axle_count, default_spacings
 
 KEYS = ("cars", "car", "n_cars", "coupling")
+CARS_NOTE = "the longest trains run have about 680 cars and are 7.3 km long"
+DENSE_TRAIN_MATRICES = 5     # M, C, K and the static solve's copy and factor of K
 ITEM_KEYS = ("preset", "coupling")
 
 
@@ -64,13 +67,15 @@ def _items(node: Node) -> list[tuple[object, str, float]]:
         raise ConfigError(f"{node.key('cars')}, {node.key('car')}: give exactly one: the list of cars, or one car "
                           f"with {node.key('n_cars')} and {node.key('coupling')} for a rake of identical cars")
     if car is not None:
-        n = node.integer("n_cars", ge=1)
+        n = int(bounded(node.key("n_cars"), node.get("n_cars"), CARS_NOTE, ge=1, le=MAX_CARS, integer=True))
         gap = node.number("coupling", ge=0)
         return [(car, node.key("car"), gap)] * n
     if node.get("n_cars") is not None:
         raise ConfigError(f"{node.key('n_cars')}: only with {node.key('car')} (a list of cars counts itself)")
     if not isinstance(cars, list) or not cars:
         raise ConfigError(f"{node.key('cars')} = {cars!r}: must be a non-empty list of cars")
+    if len(cars) > MAX_CARS:
+        raise ConfigError(f"{node.key('cars')}: {len(cars)} cars, more than {MAX_CARS} ({CARS_NOTE})")
     out = []
     for i, item in enumerate(cars):
         key = f"{node.key('cars')}[{i}]"
@@ -93,6 +98,10 @@ def train(cars: list[Vehicle], couplings: list[float]) -> Vehicle:
         starts.append(start)
         end = start + float(np.max(car.axle_offsets))
     offsets = np.concatenate([s + car.axle_offsets for s, car in zip(starts, cars)])
+    check_axle_count(offsets.size, "vehicle.cars")
+    if not offsets[-1] <= MAX_VEHICLE_LENGTH:
+        raise ConfigError(f"vehicle.cars: the train is {offsets[-1]:.6g} m long (first to last axle), more than "
+                          f"{MAX_VEHICLE_LENGTH:g} m ({CARS_NOTE})")
     spacings = _spacings(cars, couplings)
     if all(car.n_dofs == 0 for car in cars):
         z = np.zeros((0, 0))
@@ -105,6 +114,9 @@ def train(cars: list[Vehicle], couplings: list[float]) -> Vehicle:
     up = [car.upper_dofs for car in cars]
     n_up = sum(u.size for u in up)
     n = n_up + sum(car.n_wheels for car in cars)
+    # the cars are assembled into dense n x n matrices (and solved statically once)
+    check_memory(8.0 * DENSE_TRAIN_MATRICES * n * n, f"vehicle: the train's {n} x {n} dense matrices ({len(cars)} "
+                 "cars)", "give fewer cars (vehicle.n_cars or vehicle.cars)")
     index, u0, w0 = [], 0, n_up
     for car, u in zip(cars, up):
         local = np.empty(car.n_dofs, dtype=np.int64)
