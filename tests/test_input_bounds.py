@@ -375,3 +375,23 @@ def test_a_budget_above_the_machine_memory_is_bounded_by_the_machine(monkeypatch
             r"1.55e\+08 time steps .*: about 201 GiB of memory, more than this machine has \(8 GiB; "
             r"solver.memory_budget_gb = 1000 allows it, but the allocation would fail\)", seconds=5.0)
 
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["vehicle=rail_car_10dof", "vehicle.primary_stiffness=1e300"], r"vehicle: a stiffness entry of 4.5e\+300 N/m"),
+    (["vehicle=rail_car_10dof", "vehicle.primary_damping=1e300"], r"vehicle: a damping entry of 4.5e\+300 N s/m"),
+    (["vehicle=half_car", "vehicle.front_stiffness=1e300"], r"vehicle: a stiffness entry of 1.022e\+300 N/m"),
+    (["vehicle=generic", "vehicle.damping=[[-1e300,0],[0,1e4]]"], r"vehicle: a damping entry of 1e\+300 N s/m"),
+    (["vehicle=rail_car_10dof", "vehicle.wheel_radius=1e300"], r"vehicle.wheel_radius = 1e\+300: must be a number > 0 "
+                                                               r"and <= 5.0"),
+    (["solver.beta=1e300"], r"solver.beta = 1e\+300: must be a number > 0 and <= 2.0"),
+    (["solver.gamma=1e300"], r"solver.gamma = 1e\+300: must be a number >= 0.5 and <= 2.0"),
+    (["track=class4", "track.seed=1e300"], r"track.seed = 1e\+300: must be an integer >= 0 and <= 9223372036854775807"),
+    (["track=class4", "track.omega_u=1e300"], r"track.omega_u = 1e\+300: must be a finite number > track.omega_l"),
+    (["track=class4", "track.run_in=1e300"], r"track.run_in = 1e\+300: must be a number >= 0 and <= 100000.0"),
+])
+def test_absurd_model_values_are_refused_not_run(overrides, message):
+    """Each of these ran before (a negative damper "within the models' validity") or failed with a
+    traceback (an overflow, a singular matrix)."""
+    with pytest.raises(ConfigError, match=message):
+        vbi.simulate(vbi.compose(overrides))

@@ -199,11 +199,29 @@ def bounded_key(node: Node, k: str) -> float:
 def contact_law(node: Node) -> ContactLaw:
     """The checked contact law of a vehicle node (``vehicle.contact`` and its parameters)."""
     law = node.choice("contact", LAWS, default="rigid")
-    radius = node.number("wheel_radius", gt=0, default=DEFAULT_WHEEL_RADIUS)
+    radius = node.number("wheel_radius", gt=0, le=5.0, default=DEFAULT_WHEEL_RADIUS)   # [m]: rail wheels 0.4-0.6
     c_h = node.auto_number("hertz_constant", gt=0)
     k_c = node.auto_number("contact_stiffness", gt=0)
     return ContactLaw(law, hertz_constant(radius) if c_h is None else c_h, k_c,
                       node.number("contact_damping", ge=0, default=0.0))
+
+
+# [N/m] and [N s/m] per entry of K and C, rotational DOFs (N m/rad: a spring times an arm of
+# metres squared) included: a wheel on a Hertz spring is about 1.5e9 N/m, a suspension 1e6-1e7
+MAX_VEHICLE_STIFFNESS = 1e13
+MAX_VEHICLE_DAMPING = 1e11
+
+
+def check_matrix_entries(vehicle: Vehicle) -> None:
+    """Refuse a vehicle whose stiffness or damping entries are beyond any vehicle's (a unit slip
+    or a typo such as 1e300), which would otherwise give a meaningless time step or response."""
+    for what, A, limit, unit in (("stiffness", vehicle.K, MAX_VEHICLE_STIFFNESS, "N/m"),
+                                 ("damping", vehicle.C, MAX_VEHICLE_DAMPING, "N s/m")):
+        big = float(np.abs(A).max()) if A.size else 0.0
+        if not big <= limit:
+            raise ConfigError(f"vehicle: a {what} entry of {big:.4g} {unit} (or per rad), more than {limit:g}: "
+                              f"no vehicle's springs and dampers reach it; check the vehicle's {what} keys and "
+                              "their units")
 
 
 def check_static_loads(vehicle: Vehicle) -> None:
@@ -228,6 +246,10 @@ def build_vehicle(cfg: dict) -> Vehicle:
             vehicle = VEHICLES.select(node).build(node)
         except MemoryError:
             raise out_of_memory("building the vehicle model") from None
+        except np.linalg.LinAlgError as exc:
+            raise ConfigError(f"vehicle: its matrices cannot be solved ({exc}); check the stiffnesses and masses "
+                              "of vehicle (in N/m and kg: a value far out of range makes them singular)") from None
+    check_matrix_entries(vehicle)
     check_static_loads(vehicle)
     law = contact_law(node)
     if law.rigid:
