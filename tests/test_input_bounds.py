@@ -384,6 +384,14 @@ def test_a_budget_above_the_machine_memory_is_bounded_by_the_machine(monkeypatch
     (["vehicle=generic", "vehicle.damping=[[-1e300,0],[0,1e4]]"], r"vehicle: a damping entry of 1e\+300 N s/m"),
     (["vehicle=rail_car_10dof", "vehicle.wheel_radius=1e300"], r"vehicle.wheel_radius = 1e\+300: must be a number > 0 "
                                                                r"and <= 5.0"),
+    (["vehicle.contact_damping=1e300"],
+     r"vehicle.contact_damping = 1e\+300: must be a number >= 0 and <= 100000000000.0"),
+    (["vehicle.contact_stiffness=1e300"],
+     r"vehicle.contact_stiffness = 1e\+300: must be a number > 0 and <= 10000000000000.0"),
+    (["bridge.E=1e300"], r"bridge.E = 1e\+300: must be a number > 0 and <= 10000000000000.0"),
+    (["bridge.mass_per_length=1e300"], r"bridge.mass_per_length = 1e\+300: must be a number > 0 and <= 10000000.0"),
+    (["bridge=twin_track_30m_3d", "bridge.mass_moment_per_length=1e300"],
+     r"bridge.mass_moment_per_length = 1e\+300: must be a number > 0 and <= 1000000000.0"),
     (["solver.beta=1e300"], r"solver.beta = 1e\+300: must be a number > 0 and <= 2.0"),
     (["solver.gamma=1e300"], r"solver.gamma = 1e\+300: must be a number >= 0.5 and <= 2.0"),
     (["track=class4", "track.seed=1e300"], r"track.seed = 1e\+300: must be an integer >= 0 and <= 9223372036854775807"),
@@ -391,7 +399,7 @@ def test_a_budget_above_the_machine_memory_is_bounded_by_the_machine(monkeypatch
     (["track=class4", "track.run_in=1e300"], r"track.run_in = 1e\+300: must be a number >= 0 and <= 100000.0"),
 ])
 def test_absurd_model_values_are_refused_not_run(overrides, message):
-    """Each of these ran before (a negative damper "within the models' validity") or failed with a
+    """Each of these ran before (a damping of 1e300 "within the models' validity") or failed with a
     traceback (an overflow, a singular matrix)."""
     with pytest.raises(ConfigError, match=message):
         vbi.simulate(vbi.compose(overrides))

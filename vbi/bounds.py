@@ -47,6 +47,10 @@ MAX_VEHICLE_LENGTH = 1e4     # [m] first to last axle
 # bytes of a CSV table (a profile, an axle list, a deck): 2-3 million lines, a 20 km record
 # sampled every centimetre; a longer record is cut to the stretch the wheels travel
 MAX_TABLE_BYTES = 64 * 2**20
+# a deck section's properties, far beyond any bridge (a steel deck has E = 2.1e11 Pa; a large box
+# girder I = 50 m^4, A = 20 m^2 and 40 t/m, its torsional inertia per length about 1e6 kg m)
+SECTION_BOUNDS = {"E": 1e13, "G": 1e13, "I": 1e4, "Iz": 1e4, "J": 1e4, "A": 1e4, "mass_per_length": 1e7,
+                  "mass_moment_per_length": 1e9}
 
 
 def bounded(name: str, val: Any, what: str, *, gt: float | None = None, ge: float | None = None,

@@ -17,6 +17,7 @@ import scipy.linalg as sla
 from numba import njit
 
 from .. import discretisation
+from ..bounds import SECTION_BOUNDS
 from ..validate import ConfigError, Node, check_number
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff, hermite_into
 from ._mesh_checks import MAX_ELEMENTS, check_mesh, check_spans, is_mechanism
@@ -348,9 +349,9 @@ def spec(node: Node) -> BeamSpec:
         raise ConfigError(f"{node.key('spans')} = {spans!r}: must be a non-empty list of span lengths > 0 [m]")
     spans_v = node.per_span("spans", len(spans), gt=0)
     n = len(spans_v)
-    E = node.per_span("E", n, gt=0)
-    I = node.per_span("I", n, gt=0)
-    m = node.per_span("mass_per_length", n, gt=0)
+    E = node.per_span("E", n, gt=0, le=SECTION_BOUNDS["E"])
+    I = node.per_span("I", n, gt=0, le=SECTION_BOUNDS["I"])
+    m = node.per_span("mass_per_length", n, gt=0, le=SECTION_BOUNDS["mass_per_length"])
     sups = supports_of(node, n)
     stiffness = [_per_support(node, k, n + 1) for k in ("support_stiffness", "support_rotational_stiffness")]
     for i, (kind, k_w, k_theta) in enumerate(zip(sups, *stiffness)):

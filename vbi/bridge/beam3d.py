@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .. import discretisation
+from ..bounds import SECTION_BOUNDS
 from ..validate import ConfigError, Node, check_number
 from . import BridgeModel, damping_of, element_rows, en1990_cutoff
 from ._mesh_checks import check_mesh, check_spans, is_mechanism
@@ -327,8 +328,8 @@ def spec(node: Node) -> Beam3DSpec:
         raise ConfigError(f"{node.key('spans')} = {spans!r}: must be a non-empty list of span lengths > 0 [m]")
     spans_v = node.per_span("spans", len(spans), gt=0)
     n = len(spans_v)
-    props = {k: node.per_span(k, n, gt=0) for k in ("E", "G", "I", "Iz", "J", "A", "mass_per_length",
-                                                      "mass_moment_per_length")}
+    props = {k: node.per_span(k, n, gt=0, le=SECTION_BOUNDS[k]) for k in (
+        "E", "G", "I", "Iz", "J", "A", "mass_per_length", "mass_moment_per_length")}
     ecc = _numbers(node, "eccentricity", "the lateral position of each track [m], positive to the right", 0.0)
     loaded = node.get("loaded_track", 0)
     if not (isinstance(loaded, int) and not isinstance(loaded, bool) and 0 <= loaded < len(ecc)):

@@ -201,9 +201,9 @@ def contact_law(node: Node) -> ContactLaw:
     law = node.choice("contact", LAWS, default="rigid")
     radius = node.number("wheel_radius", gt=0, le=5.0, default=DEFAULT_WHEEL_RADIUS)   # [m]: rail wheels 0.4-0.6
     c_h = node.auto_number("hertz_constant", gt=0)
-    k_c = node.auto_number("contact_stiffness", gt=0)
+    k_c = node.auto_number("contact_stiffness", gt=0, le=MAX_VEHICLE_STIFFNESS)
     return ContactLaw(law, hertz_constant(radius) if c_h is None else c_h, k_c,
-                      node.number("contact_damping", ge=0, default=0.0))
+                      node.number("contact_damping", ge=0, le=MAX_VEHICLE_DAMPING, default=0.0))
 
 
 # [N/m] and [N s/m] per entry of K and C, rotational DOFs (N m/rad: a spring times an arm of
