@@ -20,7 +20,7 @@ from omegaconf import DictConfig
 
 from .allocator import keep_freed_memory
 from .config import CONF_PATH, SCHEMA_FLOATS, compose
-from .rundir import Busy, check_free, exclusive, temporary, write_hydra_dir
+from .rundir import Busy, check_free, exclusive, make_dirs, temporary, write_hydra_dir
 from .validate import ConfigError, get, put
 
 # a MemoryError is a size the estimates let through (a budget the user raised): said, not a traceback
@@ -117,25 +117,21 @@ def check_dir_creatable(key: str, value: str, writes: bool = True) -> None:
     if "${" in value:
         return                   # Hydra's interpolations (${now:...}) resolve when it starts
     p = Path(value).expanduser().absolute()
-    missing = []
-    while not p.exists() and p != p.parent:
-        missing.append(p)
-        p = p.parent
-    if not p.is_dir():
-        raise ConfigError(f"{key} = {value!r}: {p} is not a directory")
+    made: list[Path] = []
     try:
-        for d in reversed(missing):
-            d.mkdir()
+        make_dirs(p, made)
+    except NotADirectoryError as exc:
+        raise ConfigError(f"{key} = {value!r}: {exc} is not a directory") from None
     except OSError as exc:
         raise ConfigError(f"{key} = {value!r}: cannot create it ({exc.strerror or exc}); choose a directory "
                           "you can write to") from None
     finally:
-        for d in missing:
+        for d in reversed(made):
             try:
                 d.rmdir()
             except OSError:
                 pass
-    if writes and not missing and not os.access(p, os.W_OK):
+    if writes and not made and not os.access(p, os.W_OK):
         raise ConfigError(f"{key} = {value!r}: the directory is read-only; choose another one (a completed study "
                           "there can still be checked with study.verify=true, or reported with vbi-report --out DIR)")
 

@@ -39,6 +39,21 @@ class Busy(ConfigError):
     """Another process holds the run dir."""
 
 
+def make_dirs(path: Path, made: list[Path]) -> None:
+    """Make ``path`` and its missing parents, appending each folder made to ``made`` as it is
+    made (so that a caller can remove them again); NotADirectoryError naming the first
+    existing ancestor if that is not a folder."""
+    missing = []
+    while not path.exists() and path != path.parent:
+        missing.append(path)
+        path = path.parent
+    if not path.is_dir():
+        raise NotADirectoryError(str(path))
+    for d in reversed(missing):
+        d.mkdir()
+        made.append(d)
+
+
 def temporary(path: str | Path) -> Path:
     """A temporary name beside ``path``, unique to this process and call."""
     p = Path(path)

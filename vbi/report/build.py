@@ -29,6 +29,7 @@ from .. import __version__
 from ..analytic import resonance_speeds as analytic_resonances
 from ..collect import ResultError, open_netcdf, open_result
 from ..results import VARIABLES
+from ..rundir import make_dirs
 from ..validate import ConfigError
 from . import figures as fg
 from .checks import DECK_LIMITS, engineering_checks, phi2
@@ -157,15 +158,10 @@ def write_files(folder: Path, files: dict[str, bytes]) -> None:
 
 
 def _make_dirs(path: Path, made: list[Path]) -> None:
-    missing = []
-    while not path.exists() and path != path.parent:
-        missing.append(path)
-        path = path.parent
-    if not path.is_dir():
-        raise ConfigError(f"{path}: exists and is not a directory; the report goes into a folder")
-    for d in reversed(missing):
-        d.mkdir()
-        made.append(d)
+    try:
+        make_dirs(path, made)
+    except NotADirectoryError as exc:
+        raise ConfigError(f"{exc}: exists and is not a directory; the report goes into a folder") from None
 
 
 def _inline(text: str) -> str:
