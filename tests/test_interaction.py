@@ -123,7 +123,7 @@ def test_lagrange_agrees_with_coupled_on_irregular_track(run):
 def test_rigid_smooth_bridge_produces_no_vehicle_motion(run):
     # a bridge 10^4 times stiffer deflects < 1 um; the vehicle, at rest in static equilibrium
     # at the start, must stay there to that order (no spurious start-up transient)
-    ds = run(*RAIL, "bridge.E=2.87e13", "solver=lagrange")
+    ds = run(*RAIL, "bridge.E=2.87e12", "bridge.I=29.0", "solver=lagrange")
     static = ds.vehicle_displacement.isel(time=0)
     assert float(ds.peak_midspan_displacement) < 1e-6
     assert float(np.abs(ds.vehicle_displacement - static).max()) < 2e-6
