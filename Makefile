@@ -28,12 +28,15 @@ reports: $(STAMP)
 	  $(BIN)/vbi-report outputs/reports/$$s --out reports/$$s || exit 1; \
 	done
 
-# lint, then the suite without the slow tests (about 5 minutes on 2 cores); CI also runs test-slow
+# lint, then the suite without the slow tests, on every core (pytest-xdist, at most 4 processes);
+# the slow ones (whole studies, multiruns, reports, the notebook, process kills) are test-slow,
+# which CI also runs
+PYTEST_JOBS := -n auto --maxprocesses 4
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_JOBS)
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -m slow
+	$(BIN)/python -m pytest -q -m slow $(PYTEST_JOBS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

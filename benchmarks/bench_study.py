@@ -16,10 +16,11 @@ import time
 
 from vbi.solvers import solve
 from vbi.study import compose_study, load_study, run_study
+from vbi.study.batch import run_batch
 from vbi.study.design import sample
-from vbi.study.runner import log, run_batch
+from vbi.study.layout import factor_columns
+from vbi.study.runner import log
 from vbi.study.spec import apply_values
-from vbi.study.store import factor_columns
 from vbi.system import build_system
 
 TARGET_RATE = 350      # runs/s on 2 workers

@@ -100,6 +100,7 @@ study:
 """
 
 
+@pytest.mark.slow
 def test_a_study_keeps_the_per_order_histories(studies, dask_cluster, tmp_path):
     spec = load_study(compose_study(studies("orders", STUDY), [f"study.scheduler={dask_cluster}",
                                                                 "study.progress=false"]))

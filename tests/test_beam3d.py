@@ -335,9 +335,10 @@ study:
 
 def test_a_small_study_on_torsion_runs(studies):
     from vbi.study import compose_study, load_study
+    from vbi.study.batch import run_batch
     from vbi.study.design import sample
-    from vbi.study.runner import history_grid, run_batch
-    from vbi.study.store import factor_columns, template
+    from vbi.study.layout import factor_columns, template
+    from vbi.study.runner import history_grid
 
     spec = load_study(compose_study(studies("torsion", STUDY), ["study.progress=false"]))
     assert [f.units for f in spec.factors] == ["Pa", "m"]
@@ -402,6 +403,7 @@ def test_groups_refer_to_the_first_mode_the_track_moves():
         assert float(soft[g]) == pytest.approx(float(stiff[g]), rel=1e-6), g
 
 
+@pytest.mark.slow
 def test_a_torsionally_soft_deck_is_not_taken_for_a_mechanism():
     # G / 150: the torsion field is 1e-7 of the axial one; the mechanism test must see past that
     soft = vbi.simulate(vbi.compose(["bridge=twin_track_30m_3d", "bridge.G=1e8", "vehicle=moving_force"]))

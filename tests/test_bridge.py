@@ -4,8 +4,8 @@ import pytest
 from conftest import EI, F1, MASS, P_SPRUNG, L
 
 import vbi
-from vbi.bridge import rayleigh_coefficients
-from vbi.bridge.beam import build_beam, hermite, make_bridge_model, shape_at
+from vbi.bridge import hermite, rayleigh_coefficients, shape_at
+from vbi.bridge.beam import build_beam, make_bridge_model
 from vbi.system import build_system
 
 

@@ -54,6 +54,7 @@ def test_bad_stepped_factors_are_refused(studies, override, message):
         load_study(compose_study(name, [override]))
 
 
+@pytest.mark.slow
 def test_the_report_shows_the_envelope_and_the_governing_case(studies, dask_cluster, tmp_path):
     spec = _spec(studies("env", GRID.format(lo=200, hi=230, step=10, extra="")), scheduler=dask_cluster)
     run_study(spec, tmp_path)
@@ -70,6 +71,7 @@ def test_the_report_shows_the_envelope_and_the_governing_case(studies, dask_clus
     assert (tmp_path / "figures" / "envelope.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_the_en1991_hslm_study_design():
     spec = load_study(compose_study("en1991_hslm"))
     train, speed = spec.factors

@@ -17,7 +17,7 @@ from nbclient import NotebookClient
 
 import vbi
 from vbi.study import compose_study, load_study, run_study
-from vbi.study.store import DONE, FAILED
+from vbi.study.layout import DONE, FAILED
 
 NOTEBOOK = TESTS_DIR.parent / "examples" / "analysis.ipynb"
 FIGURES = ("response_surface", "output_vs_speed", "sobol_indices", "sobol_convergence", "histories")
@@ -42,6 +42,7 @@ def executed(dask_cluster, tmp_path_factory):
     return nb, run_dir, out
 
 
+@pytest.mark.slow
 def test_every_cell_runs(executed):
     nb, _, _ = executed
     cells = [c for c in nb.cells if c.cell_type == "code"]
@@ -50,6 +51,7 @@ def test_every_cell_runs(executed):
     assert not errors
 
 
+@pytest.mark.slow
 def test_figures_are_written(executed):
     _, _, out = executed
     for name in FIGURES:
@@ -57,6 +59,7 @@ def test_figures_are_written(executed):
         assert png.read_bytes().startswith(PNG) and png.stat().st_size > 5000, name
 
 
+@pytest.mark.slow
 def test_summary_is_what_the_store_holds(executed):
     _, run_dir, out = executed
     summary = json.loads((out / "summary.json").read_text())
@@ -80,6 +83,7 @@ def test_summary_is_what_the_store_holds(executed):
         assert summary["top_ST"][o] == pytest.approx(ST[i, j], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_single_runs_are_what_simulate_gives(executed):
     _, run_dir, out = executed
     summary = json.loads((out / "summary.json").read_text())

@@ -76,8 +76,8 @@ def test_list_elements_and_per_span_values_are_factors(studies):
     spec = load_study(compose_study(studies("elements", ELEMENT_STUDY)))
     assert [f.key for f in spec.factors] == ["bridge.spans[0]", "bridge.E[1]", "bridge.I"]
     from vbi.study.design import sample
+    from vbi.study.layout import factor_columns
     from vbi.study.spec import apply_values
-    from vbi.study.store import factor_columns
 
     X = sample("grid", list(spec.factors), spec.n, spec.seed)
     cols = factor_columns(spec, X)

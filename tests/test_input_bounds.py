@@ -18,7 +18,8 @@ from vbi import ConfigError, bounds
 from vbi import cli as entry
 from vbi.bridge import beam as beam_module
 from vbi.bridge import build_bridge
-from vbi.bridge.beam import build_beam, is_mechanism
+from vbi.bridge._mesh_checks import is_mechanism
+from vbi.bridge.beam import build_beam
 from vbi.bridge.imported import read_matrix, write_model
 from vbi.system import plain, validate
 from vbi.track import build_profile

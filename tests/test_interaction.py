@@ -6,7 +6,6 @@ from conftest import EI, F1, MASS, L
 import vbi
 from vbi.analytic import moving_force_deflection
 from vbi.newmark import integrate_linear
-from vbi.solvers import solve
 from vbi.system import build_system
 
 RAIL = ("vehicle=rail_car_10dof", "speed_kmh=200")
@@ -128,28 +127,6 @@ def test_rigid_smooth_bridge_produces_no_vehicle_motion(run):
     assert float(ds.peak_midspan_displacement) < 1e-6
     assert float(np.abs(ds.vehicle_displacement - static).max()) < 2e-6
     assert float(ds.peak_body_acceleration) < 1e-4
-
-
-@pytest.mark.parametrize("solver", ["coupled", "lagrange"])
-def test_observed_order_two_in_dt(solver):
-    # Single axle, before it leaves: with several axles a wheel entering a deflected bridge
-    # meets a slope discontinuity at the support (a velocity jump of the rigid contact), which
-    # limits any fixed-step scheme to first order in dt.
-    # two modes (f2 = 19 Hz) so that omega_max dt <= 0.1 on the coarsest step (asymptotic range)
-    cfg = vbi.compose(["speed_kmh=200", f"solver={solver}", "bridge.modes=2", "vehicle.damping=2e4"])
-    runs = {}
-    for dt in (8e-4, 4e-4, 2e-4, 5e-5):
-        cfg.solver.dt = dt
-        s = build_system(cfg)
-        h = solve(s, solver)
-        keep = s.t <= 0.9 * s.t_exit
-        runs[dt] = (s.t[keep], h.q[keep] @ s.bridge.w_out, h.u[keep, 0])
-    t_ref, u_ref, b_ref = runs[5e-5]
-    for k in (1, 2):   # bridge midspan and car body
-        err = [np.max(np.abs(runs[dt][k] - np.interp(runs[dt][0], t_ref, (u_ref, b_ref)[k - 1])))
-               for dt in (8e-4, 4e-4, 2e-4)]
-        orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
-        np.testing.assert_allclose(orders, 2.0, atol=0.15)
 
 
 def test_energy_conserved_in_undamped_free_vibration():

@@ -60,6 +60,7 @@ def _open(path: Path) -> xr.Dataset:
 
 # --- (a) the launcher ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_dask_launcher_runs_the_jobs_like_the_basic_launcher(dask_sweep, basic_sweep):
     sweep, proc = dask_sweep
     assert "Dask launcher: started a local Dask cluster" in proc.stdout
@@ -79,6 +80,7 @@ def test_dask_launcher_runs_the_jobs_like_the_basic_launcher(dask_sweep, basic_s
 UNSTABLE = ["vehicle=generic", "vehicle.damping=[[-5e6,5e6],[5e6,-5e6]]"]   # valid keys, diverging state
 
 
+@pytest.mark.slow
 def test_failed_job_surfaces_with_its_exit_status(tmp_path):
     # a job that fails while running exits 2; the launcher ends the sweep with that status
     proc = _script("vbi-run", "-m", "hydra/launcher=dask", "hydra.launcher.n_workers=1", *UNSTABLE,
@@ -89,6 +91,7 @@ def test_failed_job_surfaces_with_its_exit_status(tmp_path):
     assert not (tmp_path / "sweep" / "0" / "result.nc").exists()
 
 
+@pytest.mark.slow
 def test_config_error_in_a_sweep_stops_before_any_job(tmp_path):
     proc = _script("vbi-run", "-m", "hydra/launcher=dask", "speed_kmh=100,-5", f"hydra.sweep.dir={tmp_path / 'sweep'}",
                    cwd=tmp_path)
@@ -97,6 +100,7 @@ def test_config_error_in_a_sweep_stops_before_any_job(tmp_path):
     assert not (tmp_path / "sweep").exists()
 
 
+@pytest.mark.slow
 def test_unreachable_scheduler_names_the_address(tmp_path):
     with socket.socket() as s:        # a port nobody listens on once the socket is closed
         s.bind(("127.0.0.1", 0))
@@ -112,6 +116,7 @@ def test_unreachable_scheduler_names_the_address(tmp_path):
 
 # --- (b) collect_runs ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_collect_runs_stacks_scalars_and_overrides(dask_sweep):
     sweep, _ = dask_sweep
     ds = collect_runs(sweep)
@@ -135,6 +140,7 @@ def test_collect_runs_stacks_scalars_and_overrides(dask_sweep):
     assert [c["speed_kmh"] for c in configs] == SPEEDS
 
 
+@pytest.mark.slow
 def test_collect_runs_histories_on_a_common_grid(dask_sweep):
     sweep, _ = dask_sweep
     runs = [_open(sweep / str(job) / "result.nc") for job in range(2)]
@@ -202,6 +208,7 @@ def test_collect_runs_without_results(tmp_path):
 
 # --- (c) vbi-collect -------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_vbi_collect_writes_collected_nc(dask_sweep, tmp_path):
     sweep, _ = dask_sweep
     out = tmp_path / "collected.nc"
@@ -218,6 +225,7 @@ def test_vbi_collect_writes_collected_nc(dask_sweep, tmp_path):
     assert _open(sweep / "collected.nc").sizes == {"run": 2}
 
 
+@pytest.mark.slow
 def test_vbi_collect_bad_path_exits_2(tmp_path):
     proc = _script("vbi-collect", str(tmp_path / "nowhere"), cwd=tmp_path, timeout=60)
     assert proc.returncode == 2

@@ -29,6 +29,7 @@ def _reference(t, v0, a, n_modes=30):
 
 
 @pytest.mark.parametrize("a", [2.0, -2.0])
+@pytest.mark.slow
 def test_an_accelerating_moving_force_matches_an_independent_reference(run, a):
     ds = run("vehicle=moving_force", "speed_kmh=100", f"acceleration={a}", "bridge.modes=full")
     t = ds.time.values

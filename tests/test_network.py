@@ -29,8 +29,9 @@ from hydra_plugins.vbi_dask_launcher._core import _client as launcher_client
 from hydra_plugins.vbi_dask_launcher.dask_launcher import DaskLauncher
 from vbi import ConfigError
 from vbi.study.cluster import WORKERS_PER_CORE, check_local_workers, dask_client, usable_cores
+from vbi.study.discovery import compose_study
 from vbi.study.runner import run_study
-from vbi.study.spec import compose_study, load_study
+from vbi.study.spec import load_study
 
 needs_ss = pytest.mark.skipif(shutil.which("ss") is None, reason="lists sockets with ss (iproute2)")
 # dask's TLS settings of a client, cleared so that a user's own config does not leak into a test
@@ -81,7 +82,8 @@ import os, sys
 if __name__ == "__main__":      # the nannies start their workers by spawning: import-safe
     if sys.argv[1] == "study":
         from vbi.study.cluster import dask_client
-        from vbi.study.spec import compose_study, load_study
+        from vbi.study.discovery import compose_study
+        from vbi.study.spec import load_study
 
         ctx = dask_client(load_study(compose_study("sobol_rail_car", ["study.n=4", "study.workers=2"])))
     else:
@@ -124,6 +126,7 @@ def _serving(tmp_path: Path, kind: str, **env: str):
 
 @needs_ss
 @pytest.mark.parametrize("kind", ["study", "launcher"])
+@pytest.mark.slow
 def test_local_cluster_servers_listen_on_loopback_only(tmp_path, kind):
     with _serving(tmp_path, kind) as (pid, ready):
         local = _listening(_tree(pid))
@@ -138,6 +141,7 @@ def test_local_cluster_servers_listen_on_loopback_only(tmp_path, kind):
 
 
 @needs_ss
+@pytest.mark.slow
 def test_another_host_is_taken_from_the_environment(tmp_path):
     # 127.0.0.2 is loopback too (127.0.0.0/8): the setting is honoured without leaving the machine
     with _serving(tmp_path, "study", VBI_DASK_HOST="127.0.0.2") as (pid, ready):
@@ -275,7 +279,7 @@ def _stand_in(reply: bytes | None):
         while not stop.is_set() and time.monotonic() < deadline and len(conns) < 20:
             try:
                 conn, _ = srv.accept()
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return
@@ -342,6 +346,7 @@ def _openssl(*args: str, cwd: Path) -> None:
 
 
 @pytest.mark.skipif(shutil.which("openssl") is None, reason="makes its certificates with openssl")
+@pytest.mark.slow
 def test_tls_scheduler_with_dask_security_config(spec, tmp_path):
     # a throw-away CA and one certificate for the scheduler and the client (Dask checks the CA,
     # not the host name, of a peer)

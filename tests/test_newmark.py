@@ -70,6 +70,7 @@ def test_products_skip_zeros_and_match_numpy():
     assert np.all(out[1] == 0.0)
 
 
+@pytest.mark.slow
 def test_varying_step_with_constant_matrices_is_the_linear_loop():
     # a damped 4-DOF chain under a load history: with matrices that happen to be constant, the
     # time-varying step (factorised every step) must give the constant-matrix loop's histories

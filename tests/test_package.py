@@ -77,6 +77,7 @@ def test_module_level_imports_have_no_cycles():
     assert not real
 
 
+@pytest.mark.slow
 def test_vbi_run_imports_no_dask_zarr_or_matplotlib():
     # (xarray itself imports dask.array, when installed, as it creates its first variable)
     code = ("import sys, vbi, vbi.cli; vbi.simulate(vbi.compose(['vehicle=moving_force']));"

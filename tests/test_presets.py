@@ -4,7 +4,7 @@ import pytest
 import vbi
 from vbi.config import available_presets
 from vbi.study import compose_study, load_study
-from vbi.study.spec import shipped_studies
+from vbi.study.discovery import shipped_studies
 from vbi.system import validate
 
 PRESETS = [(g, p) for g, names in available_presets().items() for p in names]

@@ -135,7 +135,7 @@ def test_report_of_a_good_result_replaces_the_old_one_without_leftovers(results,
 
 
 def test_failed_write_leaves_the_old_report(results, tmp_path, monkeypatch):
-    from vbi.report import build
+    from vbi.report import document as build
 
     (tmp_path / "result.nc").write_bytes(results[100.0])
     _old_report(tmp_path)
@@ -181,7 +181,8 @@ def _study_store(path: Path, drop: tuple[str, ...] = ()) -> None:
     """A store of the shipped Sobol study with made-up outputs, every sample done (no solver runs)."""
     from vbi.study import compose_study, load_study
     from vbi.study.design import sample
-    from vbi.study.store import DONE, create, template, write_region
+    from vbi.study.integrity import create, write_region
+    from vbi.study.layout import DONE, template
 
     spec = load_study(compose_study("sobol_rail_car", ["study.n=4", "study.progress=false"]))
     X = sample(spec.design, list(spec.factors), spec.n, spec.seed, second_order=spec.second_order,

@@ -19,12 +19,15 @@ from test_study import _spec, _store_bytes
 from vbi import ConfigError
 from vbi.report import build_report
 from vbi.study import compose_study, load_study, open_study, run_study
+from vbi.study.batch import run_batch
 from vbi.study.design import Factor
+from vbi.study.integrity import FAULT_ENV
+from vbi.study.layout import DONE, FAILED, MANIFEST, STORE
 from vbi.study.realizations import STATISTICS, check_realizations, realization_config, seed_keys
-from vbi.study.runner import SENSITIVITY, history_grid, run_batch
+from vbi.study.runner import SENSITIVITY, history_grid
 from vbi.study.sensitivity import analyze
 from vbi.study.spec import apply_values
-from vbi.study.store import DONE, FAILED, FAULT_ENV, MANIFEST, STORE, verify_store
+from vbi.study.verify import verify_store
 
 OUTPUTS = ["peak_midspan_displacement", "daf", "peak_body_acceleration"]
 STUDY = """\
@@ -150,6 +153,7 @@ def test_sobol_indices_are_of_the_mean_over_realizations(runs):
     assert not np.allclose(sens.S1.values, raw.S1.values)       # not the indices of realization 0
 
 
+@pytest.mark.slow
 def test_morris_indices_of_a_quantile(studies, dask_cluster, tmp_path):
     name = studies("rz_morris", MORRIS)
     run_study(_spec(name, scheduler=dask_cluster), tmp_path)
@@ -320,6 +324,7 @@ def test_cli_refuses_before_writing(rz, cli, tmp_path):
 
 
 # ---------------------------------------------------------------------------------- report
+@pytest.mark.slow
 def test_report_shows_the_spread(runs, tmp_path):
     build_report(runs / "r3", tmp_path)
     md = (tmp_path / "report.md").read_text()

@@ -1,5 +1,7 @@
 """One place per model kind: a model registered from outside the package (here, by the test)
 runs through the whole data path, and the registries find the package's own models by name."""
+import importlib
+import pkgutil
 import types
 
 import numpy as np
@@ -80,12 +82,17 @@ def test_registered_models_are_strict_about_their_keys(registered):
 
 
 def test_registries_find_the_package_models_by_module_name():
-    assert VEHICLES.names() == ["axle_loads", "generic", "half_car", "hslm", "moving_force", "rail_car_10dof",
-                                "sprung_mass", "train"]
-    assert SOLVERS.names() == ["asymptotic", "coupled", "embs", "lagrange", "moving_load"]
-    assert PROFILES.names() == ["bump", "csv", "psd", "ramp", "smooth", "step"]
-    assert BRIDGES.names() == ["beam", "beam3d", "imported"]
+    # every public module of a kind's package is a model that meets its contract; the support
+    # modules (a leading underscore) are not models
+    for registry in (VEHICLES, SOLVERS, PROFILES, BRIDGES):
+        modules = {m.name for m in pkgutil.iter_modules(importlib.import_module(registry.package).__path__)}
+        assert registry.names() == sorted(m for m in modules if not m.startswith("_"))
+        assert any(m.startswith("_") for m in modules)
+        for name in registry.names():
+            registry.get(name)
+    assert {"sprung_mass", "train", "hslm"} <= set(VEHICLES.names()) and "lagrange" in SOLVERS.names()
     with pytest.raises(ConfigError, match=r"solver.name = 'lagrang': must be one of .*; did you mean lagrange\?"):
         SOLVERS.get("lagrang")
-    with pytest.raises(TypeError, match="a model needs build"):
+    with pytest.raises(TypeError, match=r"vehicle type 'broken' is not a vehicle type: it lacks build \(the "
+                                        r"contract: vbi.contracts.VehicleType\)"):
         VEHICLES.register("broken", types.SimpleNamespace(KEYS=()))

@@ -11,8 +11,8 @@ from test_study import ISHIGAMI_STUDY, _spec
 import vbi
 from vbi.cli import report
 from vbi.report import build_report
-from vbi.report.build import resonance_speeds
 from vbi.report.checks import engineering_checks, phi2
+from vbi.report.describe import resonance_speeds
 from vbi.study import run_study
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -58,6 +58,7 @@ def sobol_run(dask_cluster, tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 def test_sobol_study_report(sobol_run):
     html = build_report(sobol_run)
     assert html == sobol_run / "report.html"
@@ -76,6 +77,7 @@ def test_sobol_study_report(sobol_run):
     assert "km/h" in md and "0.8 … 1.2 × base value" in md
 
 
+@pytest.mark.slow
 def test_grid_report_with_histories_and_resonances(studies, dask_cluster, tmp_path):  # noqa: F811
     name = studies("grid_rail", """\
 # @package _global_
@@ -129,6 +131,7 @@ def test_many_combinations_are_drawn_as_their_range():
     assert len(fig.axes[0].get_lines()) == 3
 
 
+@pytest.mark.slow
 def test_resonance_speeds_of_the_rail_car():
     cfg = vbi.compose(["vehicle=rail_car_10dof"])
     from omegaconf import OmegaConf
@@ -142,6 +145,7 @@ def test_resonance_speeds_of_the_rail_car():
     assert resonance_speeds(OmegaConf.to_container(vbi.compose([])), (50, 350)) == []   # one axle
 
 
+@pytest.mark.slow
 def test_run_report(tmp_path):
     ds = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
     ds.to_netcdf(tmp_path / "result.nc", engine="h5netcdf")
@@ -153,6 +157,7 @@ def test_run_report(tmp_path):
     _check_html(tmp_path / "report.html")
 
 
+@pytest.mark.slow
 def test_morris_report_with_a_python_model(studies, dask_cluster, tmp_path):  # noqa: F811
     name = studies("ishigami_morris", ISHIGAMI_STUDY.format(n=20).replace("design: sobol", "design: morris"))
     run_study(_spec(name, scheduler=dask_cluster), tmp_path)

@@ -36,6 +36,7 @@ def held(tmp_path):
     p.wait()
 
 
+@pytest.mark.slow
 def test_a_busy_run_dir_is_refused_at_once_naming_the_holder(held, cli):
     d, pid = held
     before = _digest(d)
@@ -48,6 +49,7 @@ def test_a_busy_run_dir_is_refused_at_once_naming_the_holder(held, cli):
     assert _digest(d) == before                    # the busy dir is not touched
 
 
+@pytest.mark.slow
 def test_a_lock_left_by_a_killed_process_is_taken_over(tmp_path):
     d = tmp_path / "stale"
     d.mkdir()
@@ -60,6 +62,7 @@ def test_a_lock_left_by_a_killed_process_is_taken_over(tmp_path):
             pass
 
 
+@pytest.mark.slow
 def test_lock_is_exclusive_between_processes(tmp_path):
     d = tmp_path / "x"
     d.mkdir()
@@ -76,6 +79,7 @@ def test_temporary_names_are_unique_per_call():
     assert len(names) == 50 and all(n.parent == Path("/tmp/x") and str(os.getpid()) in n.name for n in names)
 
 
+@pytest.mark.slow
 def test_a_failed_run_leaves_an_existing_run_dir_exactly_as_it_was(cli, tmp_path):
     d = tmp_path / "run"
     code, _, err = cli(run_entry, "vehicle=moving_force", "speed_kmh=100", f"hydra.run.dir={d}")
@@ -173,6 +177,7 @@ study:
 """
 
 
+@pytest.mark.slow
 def test_vbi_study_verify_checks_without_changing_anything(cli, studies, tmp_path):
     name = studies("small", SMALL)
     d = tmp_path / "run"

@@ -57,6 +57,7 @@ study:
 """
 
 
+@pytest.mark.slow
 def test_a_study_over_groups_realises_each_through_its_key(studies, dask_cluster, tmp_path):
     spec = load_study(compose_study(studies("dimless", STUDY), [f"study.scheduler={dask_cluster}",
                                                                  "study.progress=false"]))

@@ -24,19 +24,10 @@ from test_study import GRID_STUDY, ISHIGAMI_STUDY, _spec, _store_bytes
 from vbi import ConfigError
 from vbi.study import open_study, run_study
 from vbi.study.design import sample as design_sample
+from vbi.study.integrity import FAULT_ENV, TEMPLATE_RECORD, write_region
+from vbi.study.layout import DONE, FAILED, MANIFEST, PENDING, STORE, read_region
 from vbi.study.runner import SENSITIVITY, write_sensitivity
-from vbi.study.store import (
-    DONE,
-    FAILED,
-    FAULT_ENV,
-    MANIFEST,
-    PENDING,
-    STORE,
-    TEMPLATE_RECORD,
-    read_region,
-    verify_store,
-    write_region,
-)
+from vbi.study.verify import verify_store
 
 RAIL = ("sobol_rail_car", "study.n=4")
 OUTPUTS = ["peak_midspan_displacement", "daf", "peak_midspan_acceleration", "peak_body_acceleration",
@@ -137,6 +128,7 @@ BATCH_DAMAGE = [
 
 @pytest.mark.parametrize("key,damage,start", BATCH_DAMAGE,
                          ids=[f"{k}-{d.__name__.strip('_')}" for k, d, _ in BATCH_DAMAGE])
+@pytest.mark.slow
 def test_damaged_batch_is_detected_and_recomputed(rail_ref, rail_copy, dask_cluster, caplog, key, damage, start):
     store = rail_copy / STORE
     problem = damage(store / key)
@@ -165,6 +157,7 @@ def test_damaged_batch_is_detected_and_recomputed(rail_ref, rail_copy, dask_clus
     assert verify_store(store).complete
 
 
+@pytest.mark.slow
 def test_lost_batch_record_is_not_trusted(rail_ref, rail_copy, dask_cluster, caplog):
     """Chunks without their record (a kill between ``status`` and the record, or a lost record)."""
     store = rail_copy / STORE
@@ -177,6 +170,7 @@ def test_lost_batch_record_is_not_trusted(rail_ref, rail_copy, dask_cluster, cap
     _assert_same_run(rail_copy, rail_ref)
 
 
+@pytest.mark.slow
 def test_write_killed_before_any_chunk_was_in_place(rail_ref, rail_copy, dask_cluster, caplog):
     """Only temporaries are left: zarr's ``<i>.<hex>.partial`` and the record's ``.tmp``."""
     store = rail_copy / STORE
@@ -192,6 +186,7 @@ def test_write_killed_before_any_chunk_was_in_place(rail_ref, rail_copy, dask_cl
     _assert_same_run(rail_copy, rail_ref)
 
 
+@pytest.mark.slow
 def test_lost_manifest_directory_recomputes_everything(rail_ref, rail_copy, dask_cluster, caplog):
     shutil.rmtree(rail_copy / STORE / MANIFEST)
     rep = verify_store(rail_copy)
@@ -207,6 +202,7 @@ TEMPLATE_DAMAGE = [("speed_kmh/0", _truncate), ("design_matrix/1.0", _flip), (".
 
 
 @pytest.mark.parametrize("key,damage", TEMPLATE_DAMAGE, ids=[k for k, _ in TEMPLATE_DAMAGE])
+@pytest.mark.slow
 def test_damaged_template_file_is_rebuilt(rail_ref, rail_copy, dask_cluster, caplog, key, damage):
     store = rail_copy / STORE
     problem = damage(store / key)
@@ -221,6 +217,7 @@ def test_damaged_template_file_is_rebuilt(rail_ref, rail_copy, dask_cluster, cap
     _assert_same_run(rail_copy, rail_ref)
 
 
+@pytest.mark.slow
 def test_lost_template_record_rebuilds_without_recomputing(rail_ref, rail_copy, dask_cluster, caplog):
     (rail_copy / STORE / TEMPLATE_RECORD).unlink()
     assert verify_store(rail_copy).state == "incomplete"
@@ -233,6 +230,7 @@ def test_lost_template_record_rebuilds_without_recomputing(rail_ref, rail_copy, 
 
 # ------------------------------------------------------------------ interrupted creation
 @pytest.mark.parametrize("inside_a_file", [False, True], ids=["between-files", "inside-a-file"])
+@pytest.mark.slow
 def test_interrupted_template_is_rebuilt(rail_ref, dask_cluster, monkeypatch, tmp_path, caplog, inside_a_file):
     run = tmp_path / "run"
     monkeypatch.setenv(FAULT_ENV, "template")
@@ -256,6 +254,7 @@ def test_interrupted_template_is_rebuilt(rail_ref, dask_cluster, monkeypatch, tm
     _assert_same_run(run, rail_ref)
 
 
+@pytest.mark.slow
 def test_cli_repairs_what_the_same_command_finds(rail_ref, dask_cluster, tmp_path):
     """``vbi-study``: an interrupted creation, then a truncated chunk; the same command each time."""
     cmd = [str(BIN / "vbi-study"), f"study={RAIL[0]}", *RAIL[1:], f"study.scheduler={dask_cluster}",
@@ -276,6 +275,7 @@ def test_cli_repairs_what_the_same_command_finds(rail_ref, dask_cluster, tmp_pat
 
 # ------------------------------------------------------------------ reads during a write
 @pytest.mark.parametrize("case", ["new-batch", "rewritten-batch"])
+@pytest.mark.slow
 def test_a_store_read_while_it_is_written_shows_only_verified_samples(rail_ref, rail_copy, monkeypatch, case):
     """The run writes a batch between the reader's verification and its reads (the outputs are
     read before ``status``): a sample reads as done only with its outputs."""
@@ -338,6 +338,7 @@ def test_a_store_read_while_it_is_written_shows_only_verified_samples(rail_ref, 
 
 
 # ----------------------------------------------------------------------- report
+@pytest.mark.slow
 def test_a_report_of_a_damaged_store_names_the_samples_it_leaves_out(rail_copy, tmp_path, caplog):
     from vbi.report import build_report
 
@@ -388,6 +389,7 @@ def test_sensitivity_is_never_computed_from_unverified_data(rail_copy, damage):
     assert not (rail_copy / SENSITIVITY).exists()
 
 
+@pytest.mark.slow
 def test_sensitivity_temporaries_are_private_to_the_process(rail_ref, rail_copy):
     spec = _spec(*RAIL)
     X = design_sample(spec.design, list(spec.factors), spec.n, spec.seed)
@@ -423,6 +425,7 @@ def test_store_without_records_is_read_with_a_warning_and_not_resumed(rail_ref, 
 
 
 # ------------------------------------------------------------------- store shapes
+@pytest.mark.slow
 def test_records_are_deterministic_and_cover_every_file(rail_ref, dask_cluster, tmp_path):
     run_study(_spec(*RAIL, scheduler=dask_cluster), tmp_path)
     assert _store_bytes(tmp_path / STORE) == _store_bytes(rail_ref / STORE)
@@ -442,6 +445,7 @@ def test_records_are_deterministic_and_cover_every_file(rail_ref, dask_cluster, 
     assert len(template["files"]) == 92 and (template["n_samples"], template["batch_size"]) == (40, 8)
 
 
+@pytest.mark.slow
 def test_store_batch_size_wins_over_a_changed_setting(rail_ref, rail_copy, dask_cluster, caplog):
     _delete(rail_copy / STORE / "daf" / "3")
     text = _rerun(dask_cluster, rail_copy, caplog, "study.batch_size=5")
@@ -449,6 +453,7 @@ def test_store_batch_size_wins_over_a_changed_setting(rail_ref, rail_copy, dask_
     _assert_same_run(rail_copy, rail_ref)
 
 
+@pytest.mark.slow
 def test_partial_last_batch_is_repaired_exactly(studies, dask_cluster, tmp_path):
     """40 samples in batches of 16: the last chunk is partial (zarr merges such a chunk with
     what is on disk, so the damaged file is removed before the batch is recomputed)."""

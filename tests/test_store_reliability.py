@@ -29,8 +29,10 @@ from vbi.study import compose_study, load_study, run_study
 from vbi.study.design import Factor
 from vbi.study.design import sample as design_sample
 from vbi.study.inputs import input_files
+from vbi.study.integrity import TEMPLATE_RECORD
+from vbi.study.layout import DONE, MANIFEST, STORE, factor_columns
 from vbi.study.runner import SENSITIVITY, WorkersLost
-from vbi.study.store import DONE, MANIFEST, STORE, TEMPLATE_RECORD, factor_columns, verify_store
+from vbi.study.verify import verify_store
 
 PROFILE = Path(__file__).resolve().parents[1] / "vbi" / "track" / "data" / "example_profile.csv"
 CSV_GRID = """\
@@ -101,6 +103,7 @@ def _ishigami(studies, module="study_models:ishigami"):
 
 
 # ------------------------------------------------------------------------- input files
+@pytest.mark.slow
 def test_input_files_are_found_by_key_and_level(studies, tmp_path):
     """Every key that names a file, in the base run and in a factor's levels (a path or a preset)."""
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
@@ -134,6 +137,7 @@ def test_input_files_are_found_by_key_and_level(studies, tmp_path):
         imported.inputs["bridge.deck"]["sha256"]
 
 
+@pytest.mark.slow
 def test_a_changed_input_file_refuses_the_resume(studies, dask_cluster, tmp_path, cli, capsys):
     """Killed after 3 batches, the profile edited, the same command again: refused, naming the
     file; ``study.restart=true`` discards the store and computes it from the new profile."""
@@ -233,6 +237,7 @@ def _lock_read_only(monkeypatch) -> None:
     monkeypatch.setattr(os, "open", fake)
 
 
+@pytest.mark.slow
 def test_a_read_only_study_is_verified_and_reported_elsewhere(studies, dask_cluster, tmp_path, cli, monkeypatch):
     name = studies("small_ro", SMALL)
     d = tmp_path / "run"
@@ -265,6 +270,7 @@ def _enospc(path="x"):
     return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
 
+@pytest.mark.slow
 def test_a_full_disk_while_writing_batches_keeps_the_finished_ones(studies, dask_cluster, tmp_path, monkeypatch,
                                                                    caplog):
     import vbi.study.runner as runner
@@ -291,6 +297,7 @@ def test_a_full_disk_while_writing_batches_keeps_the_finished_ones(studies, dask
     assert _store_bytes(tmp_path / "run" / STORE) == _store_bytes(tmp_path / "ref" / STORE)
 
 
+@pytest.mark.slow
 def test_a_full_disk_while_writing_the_template(studies, dask_cluster, tmp_path, monkeypatch, cli, capsys):
     name = _ishigami(studies)
     spec = _spec(name, PYTHON, scheduler=dask_cluster)

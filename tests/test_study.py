@@ -23,7 +23,7 @@ from study_models import ishigami  # noqa: F401  (importable by the workers via 
 import vbi
 from vbi import ConfigError
 from vbi.study import compose_study, load_study, run_study
-from vbi.study.store import DONE, FAILED, STORE
+from vbi.study.layout import DONE, FAILED, STORE
 
 ISHIGAMI_STUDY = """\
 # @package _global_
@@ -97,6 +97,7 @@ def test_sobol_rail_car_has_its_documented_factors():
     assert spec.design == "sobol" and spec.n_samples == spec.n * (8 + 2)
 
 
+@pytest.mark.slow
 def test_overrides_are_typed():
     cfg = compose_study("sobol_rail_car", ["speed_kmh=10", "study.n=64"])
     assert isinstance(cfg.speed_kmh, float) and cfg.speed_kmh == 10.0
@@ -140,6 +141,7 @@ def test_unreachable_scheduler_stops_before_writing(tmp_path):
 
 
 # ---------------------------------------------------------------------------- runs on Dask
+@pytest.mark.slow
 def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
     spec = _spec(studies("grid_sprung", GRID_STUDY), scheduler=dask_cluster)
     ds = run_study(spec, tmp_path)
@@ -178,6 +180,7 @@ def test_grid_study_matches_direct_runs(studies, dask_cluster, tmp_path):
         np.testing.assert_array_equal(ds[k].values, expected[k], err_msg=k)
 
 
+@pytest.mark.slow
 def test_ishigami_through_the_whole_pipeline(studies, dask_cluster, tmp_path):
     spec = _spec(studies("ishigami", ISHIGAMI_STUDY.format(n=1024)), scheduler=dask_cluster)
     run_study(spec, tmp_path)
@@ -215,6 +218,7 @@ def test_store_of_another_study_is_refused_untouched(studies, dask_cluster, tmp_
     assert _store_bytes(tmp_path / STORE) == before
 
 
+@pytest.mark.slow
 def test_model_parts_are_built_once_per_worker(dask_cluster, tmp_path):
     from distributed import Client
 

@@ -167,6 +167,7 @@ def test_study_settings_out_of_range_are_refused_at_once(overrides, message):
     assert time.perf_counter() - t0 < 20      # no factor level is built, nothing is allocated
 
 
+@pytest.mark.slow
 def test_a_factor_of_too_many_levels_is_refused_before_its_levels_are_built(studies):
     levels = ", ".join(f"{100 + i * 1e-3:.3f}" for i in range(10_001))
     name = studies("many", _grid().replace("mass: {key: vehicle.body_mass, levels: [5750.0, 8000.0]}",

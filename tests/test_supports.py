@@ -75,6 +75,7 @@ study:
 """
 
 
+@pytest.mark.slow
 def test_a_run_and_a_study_factor_on_the_support_stiffness(run, studies):
     rigid = run("vehicle=moving_force")
     soft = run("vehicle=moving_force", "bridge.support_stiffness=1e8")
@@ -84,6 +85,7 @@ def test_a_run_and_a_study_factor_on_the_support_stiffness(run, studies):
     assert (bearing.key, bearing.low, bearing.high, bearing.units) == ("bridge.support_stiffness", 1e8, 1e10, "N m-1")
 
 
+@pytest.mark.slow
 def test_rigid_contact_on_elastic_supports_is_flagged_outside_validity(run, caplog):
     # a wheel stepping from rigid ground onto a yielding deck end jumps in vertical velocity: the
     # deck acceleration is then an artefact (4.8 m/s^2 on the 40 m deck at 0.5 GN/m, against
@@ -100,6 +102,7 @@ def test_rigid_contact_on_elastic_supports_is_flagged_outside_validity(run, capl
     assert float(rigid.peak_midspan_displacement) == pytest.approx(float(spring.peak_midspan_displacement), rel=0.005)
 
 
+@pytest.mark.slow
 def test_the_shipped_bearing_study_lowers_f1_with_the_support_stiffness():
     spec = load_study(compose_study("elastic_bearings"))
     bearing = next(f for f in spec.factors if f.key == "bridge.support_stiffness")

@@ -110,6 +110,7 @@ def test_bump_validation(kwargs, message):
         Bump(**kwargs)
 
 
+@pytest.mark.slow
 def test_shape_validation_through_the_configuration():
     with pytest.raises(ConfigError, match=r"^track.length = -1: must be a number > 0"):
         _profile("track=bump", "track.length=-1")
@@ -131,6 +132,7 @@ def test_new_presets_compose_and_build(preset, cls):
     p.check_run(-20.75 - p.run_in, 25.0)                     # the rail car's path on the 25 m bridge
 
 
+@pytest.mark.slow
 def test_preset_defaults():
     b = _profile("track=bump")
     assert (b.start_x, b.length, b.height) == (12.0, 1.0, 0.01)
@@ -142,6 +144,7 @@ def test_preset_defaults():
 
 
 # ------------------------------------------------------------------------------ sums and run_in
+@pytest.mark.slow
 def test_psd_plus_bump_is_the_sum_and_keeps_the_variance():
     psd = _profile("track=class5")
     total = _profile("track=class5", f"track.add=[{BUMP}]")
@@ -156,6 +159,7 @@ def test_psd_plus_bump_is_the_sum_and_keeps_the_variance():
     assert total.smoothness == 2
 
 
+@pytest.mark.slow
 def test_sum_at_the_top_level_and_of_several():
     p = _profile("track=bump", "track.add=[{type: psd, irregularity_class: 6}, {type: ramp, start_x: 0, end_x: 2, "
                  "height: 0.01}, {type: step, start_x: 20, height: 0.001}]")
@@ -165,6 +169,7 @@ def test_sum_at_the_top_level_and_of_several():
     assert p.smoothness == 0
 
 
+@pytest.mark.slow
 def test_run_in_is_carried_and_checked():
     assert _profile("track=class4").run_in == 0.0
     p = _profile("track=class4", "track.run_in=30")
@@ -189,11 +194,13 @@ def test_run_in_is_carried_and_checked():
     ("[3]", r"^track.add\[0\] = 3: must be a profile node"),
     ("bump", r"^track.add = 'bump': must be a list of profile nodes"),
 ])
+@pytest.mark.slow
 def test_added_profiles_are_checked_at_composition(add, message):
     with pytest.raises(ConfigError, match=message):
         vbi.compose(["track=class4", f"track.add={add}"])
 
 
+@pytest.mark.slow
 def test_added_profile_values_are_checked_with_their_key():
     with pytest.raises(ConfigError, match=r"^track.add\[0\].length = -0.5: must be a number > 0"):
         _profile("track=class4", "track.add=[{type: bump, start_x: 1, length: -0.5, height: 0.01}]")
@@ -203,6 +210,7 @@ def test_added_profile_values_are_checked_with_their_key():
 
 
 # ------------------------------------------------------------------------------ check_run
+@pytest.mark.slow
 def test_check_run_refuses_features_off_the_path():
     Bump(12.0, 1.0, 0.01).check_run(0.0, 25.0)
     Bump(24.5, 1.0, 0.01).check_run(0.0, 25.0)             # partly on the path: met

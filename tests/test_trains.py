@@ -27,6 +27,7 @@ def test_a_train_of_one_car_is_the_car(run):
     assert float(one.peak_body_acceleration) == pytest.approx(float(car.peak_body_acceleration), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_train_is_the_block_diagonal_generic_vehicle():
     cars = [QUARTER, {**QUARTER, "body_mass": 8000.0, "coupling": 6.0}]
     train = vbi.simulate(_train(cars))
@@ -53,6 +54,7 @@ def test_a_train_is_the_block_diagonal_generic_vehicle():
                                atol=1e-10 * float(abs(ref.vehicle_acceleration).max()))
 
 
+@pytest.mark.slow
 def test_every_wheel_crosses_and_the_peak_is_over_the_cars(run):
     ds = run("vehicle=train", "speed_kmh=180")
     veh = build_vehicle(plain(vbi.compose(["vehicle=train"])))

@@ -3,7 +3,7 @@
 >>> import vbi
 >>> ds = vbi.simulate(vbi.compose(["vehicle=rail_car_10dof", "speed_kmh=200"]))
 """
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from .config import compose  # noqa: E402
 from .simulate import simulate  # noqa: E402

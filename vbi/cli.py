@@ -11,17 +11,21 @@ import json
 import logging
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from .allocator import keep_freed_memory
 from .config import CONF_PATH, SCHEMA_FLOATS, compose
 from .rundir import Busy, check_free, exclusive, make_dirs, temporary, write_hydra_dir
 from .validate import ConfigError, get, put
+
+if TYPE_CHECKING:
+    from .study import StudySpec
 
 # a MemoryError is a size the estimates let through (a budget the user raised): said, not a traceback
 USER_ERRORS = (ConfigError, FloatingPointError, MemoryError)
@@ -280,37 +284,118 @@ def run() -> None:
 
 
 # ------------------------------------------------------------------------------ vbi-study
-def _check_study(overrides: list[str]) -> None:
-    from .study import compose_study, load_study
+class _StudyChecks:
+    """``load_study(compose_study(job))`` for the jobs of one ``vbi-study`` command line, before
+    Hydra starts; each validated study is kept for the app (:meth:`spec`), which then does not
+    validate it again.
 
-    def value(key):
-        vals = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == key]
-        return vals[-1] if vals else None
+    A kept study is only handed out for the same resolved configuration in the same working
+    directory (relative file paths resolve against it); anything else is validated anew.  The
+    warnings the validation logged are logged again when the app takes the study, so that they
+    reach the run's log as they did when the app validated it.
+    """
 
-    rest = [o for o in overrides if o.split("=", 1)[0] not in ("study", "study.file")]
-    if value("study.file"):
-        load_study(compose_study("", rest, file=value("study.file")))
-        return
-    if not value("study"):
-        from .study.spec import shipped_studies
+    def __init__(self) -> None:
+        self.specs: dict[str, tuple[StudySpec, list[logging.LogRecord]]] = {}
 
-        raise ConfigError(f"study: name the study to run, e.g. vbi-study study=sobol_rail_car (or a file: "
-                          f"study.file=path/to/study.yaml); shipped studies: {', '.join(shipped_studies())}")
-    load_study(compose_study(value("study"), rest))
+    def __call__(self, overrides: list[str]) -> None:
+        from .study import compose_study
+        from .study.discovery import shipped_studies
+
+        def value(key):
+            vals = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == key]
+            return vals[-1] if vals else None
+
+        # study.file as the app composes it, so that the kept study matches the app's configuration
+        rest = [o for o in overrides if o.split("=", 1)[0] != "study"]
+        if value("study.file"):
+            self.load(compose_study("", rest, file=value("study.file")))
+            return
+        if not value("study"):
+            raise ConfigError(f"study: name the study to run, e.g. vbi-study study=sobol_rail_car (or a file: "
+                              f"study.file=path/to/study.yaml); shipped studies: {', '.join(shipped_studies())}")
+        self.load(compose_study(value("study"), rest))
+
+    def load(self, cfg: DictConfig) -> None:
+        from .study import load_study
+
+        records: list[logging.LogRecord] = []
+        keep = _Keep(records)
+        logger = logging.getLogger("vbi")
+        logger.addHandler(keep)
+        try:
+            spec = load_study(cfg)
+        finally:
+            logger.removeHandler(keep)
+        self.specs[_study_key(cfg)] = (spec, records)
+
+    def spec(self, cfg: DictConfig) -> StudySpec:
+        """The study of the app's configuration ``cfg``: the one validated before Hydra started,
+        its warnings logged again (now into the run's log), or else ``load_study(cfg)``."""
+        from .study import load_study
+
+        kept = self.specs.get(_study_key(cfg))
+        if kept is None:
+            return load_study(cfg)
+        spec, records = kept
+        for r in records:
+            logger = logging.getLogger(r.name)
+            if logger.isEnabledFor(r.levelno):     # as the logger would have let it through now
+                # a new record: stamped now, in the app, where the validation would have logged it
+                logger.handle(logger.makeRecord(r.name, r.levelno, r.pathname, r.lineno, r.msg, r.args, r.exc_info,
+                                                r.funcName, None, r.stack_info))
+        return spec
+
+
+class _Keep(logging.Handler):
+    """Keeps the records it handles; passes them on to Python's last-resort handler when no
+    other handler would see them (as before Hydra configures logging), so the console shows
+    what it showed without this handler."""
+
+    def __init__(self, records: list[logging.LogRecord]) -> None:
+        super().__init__()
+        self.records = records
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+        if not _other_handlers(logging.getLogger(record.name), self) and logging.lastResort is not None:
+            if record.levelno >= logging.lastResort.level:
+                logging.lastResort.handle(record)
+
+
+def _other_handlers(logger: logging.Logger | None, this: logging.Handler) -> bool:
+    """Whether a record of ``logger`` reaches a handler other than ``this``."""
+    while logger is not None:
+        if any(h is not this for h in logger.handlers):
+            return True
+        logger = logger.parent if logger.propagate else None
+    return False
+
+
+def _study_key(cfg: DictConfig) -> str:
+    """What a validated study depends on: the configuration, resolved as ``load_study`` resolves
+    it (without Hydra's node), and the working directory."""
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("hydra", None)
+    return json.dumps([os.getcwd(), plain], sort_keys=True, default=str)
+
+
+# the pre-check's studies, for the app of the same command (vbi-study's study())
+_CHECKED = _StudyChecks()
 
 
 @hydra.main(config_path=CONF_PATH, config_name="study", version_base="1.3")
 def _study(cfg: DictConfig) -> None:
-    from .study import load_study, run_study
+    from .study import run_study
+    from .study.layout import STORE, read_region
     from .study.runner import SENSITIVITY
-    from .study.store import STORE, read_region
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     if cfg.study.get("verify"):
         _verify_study(cfg, run_dir)
     try:
         with exclusive(run_dir, "vbi-study"):
-            spec = load_study(cfg)
+            spec = _CHECKED.spec(cfg)
             ds = run_study(spec, run_dir)
             status = read_region(run_dir / STORE, ["status"], 0, ds.sizes["sample"])["status"]   # no dask compute
             lines = [f"vbi-study: {spec.name}: {int((status == 1).sum())}/{status.size} samples done, "
@@ -335,11 +420,11 @@ def _study(cfg: DictConfig) -> None:
 def _verify_study(cfg: DictConfig, run_dir: Path) -> None:
     """``study.verify=true``: check the run dir's store against its records, change nothing;
     exit 0 if it verifies, 2 if not."""
-    from .study import load_study
-    from .study.store import STORE, verify_store
+    from .study.layout import STORE
+    from .study.verify import verify_store
 
     try:
-        report = verify_store(run_dir / STORE, load_study(cfg))
+        report = verify_store(run_dir / STORE, _CHECKED.spec(cfg))
     except ConfigError as exc:
         _fail_in_run_dir("vbi-study", exc, run_dir, STORE)
     if not report.ok:
@@ -351,10 +436,11 @@ def _verify_study(cfg: DictConfig, run_dir: Path) -> None:
 def study() -> None:
     """``vbi-study study=<name>``: run or resume a parametric study in the Hydra run dir."""
     from .study import register_studies
-    from .study.spec import file_study
+    from .study.discovery import file_study
 
     keep_freed_memory()      # the study's samples run in its workers, which start with these settings too
-    _check_first("vbi-study", _check_study, sys.argv[1:])
+    _CHECKED.specs.clear()   # validated by this command only: input files may have changed since another
+    _check_first("vbi-study", _CHECKED, sys.argv[1:])
     if "study.verify=true" in sys.argv[1:] and not any(a.startswith("hydra/job_logging=") for a in sys.argv[1:]):
         sys.argv.append("hydra/job_logging=stdout")    # a verify writes nothing, not even a log file
     try:
@@ -364,7 +450,10 @@ def study() -> None:
         register_studies(requested_studies(sys.argv[1:]), files)
     except ConfigError as exc:
         _exit("vbi-study", exc)
-    _study()
+    try:
+        _study()
+    finally:
+        _CHECKED.specs.clear()
 
 
 def requested_studies(argv: list[str]) -> list[str]:

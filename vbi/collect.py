@@ -10,12 +10,12 @@ A job whose ``result.nc`` cannot be read, or is not a vbi result, is skipped and
 the reason) in a warning; the others are still collected.  The labels (one coordinate per
 override key) come from each result's recorded configuration (its ``config`` attribute), not
 from ``.hydra/overrides.yaml``: a later run in the same job directory, even one that fails,
-rewrites ``.hydra/`` but leaves the result of the earlier run in place.
+rewrites ``.hydra/`` but leaves the result of the earlier run in place (:mod:`vbi.run_labels`).
+The result files are read and checked by :mod:`vbi.rundata`.
 """
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import math
 import os
@@ -23,24 +23,34 @@ import re
 import secrets
 import sys
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, NoReturn
 
 import numpy as np
 import xarray as xr
 import yaml
 
-from .results import VARIABLES, resample
+from .results import resample
+from .run_labels import label_runs, ordered_union
+from .rundata import (
+    COLLECTED_TITLE,
+    ENGINE,
+    FAST_ENGINE,
+    RESULT_NAME,
+    ResultError,
+    collected_by_vbi,
+    damaged,
+    open_netcdf,
+    open_result,
+)
 
-RESULT_NAME = "result.nc"
+# the readers stay importable from here (vbi.cli takes FAST_ENGINE from vbi.collect)
+__all__ = ["COLLECTED_TITLE", "DEFAULT_OUT", "ENGINE", "FAST_ENGINE", "RESULT_NAME", "ResultError", "collect_runs",
+           "collected_by_vbi", "main", "open_netcdf", "open_result", "write_atomic"]
+
 DEFAULT_OUT = "collected.nc"
-COLLECTED_TITLE = "vbi collected multirun"    # the title of what vbi-collect writes: it replaces only that
-ENGINE = "h5netcdf"
-# writes (vbi-run) a run's 68 variables in 40 ms and reads them in 20 ms, h5netcdf in 160 and
-# 170 ms (it looks up every dimension scale again for each variable); a file it cannot open is
-# opened again with h5netcdf, whose HDF5 errors say what is wrong with it (truncated, damaged, foreign)
-FAST_ENGINE = "netcdf4"
 
 # a guard against a history_dt typo filling the memory (10 M samples = 80 MB per run and variable)
 _MAX_HISTORY_SAMPLES = 10_000_000
@@ -49,133 +59,6 @@ _MAX_HISTORY_SAMPLES = 10_000_000
 _OVERRIDE_UNITS = {"speed_kmh": "km h-1"}
 # skipped jobs and label notes printed in full up to this many (all are in the output's attrs)
 _MAX_LISTED = 20
-_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
-_MISSING = object()   # a label that neither the overrides nor the recorded config give
-
-
-class ResultError(ValueError):
-    """A result file that cannot be read or is not a vbi result; ``str()`` names the file and
-    what is wrong with it."""
-
-    def __init__(self, path: Path, reason: str):
-        super().__init__(f"{path}: {reason}")
-        self.path, self.reason = path, reason
-
-
-def open_netcdf(path: str | Path, load: bool = False) -> xr.Dataset:
-    """Open a netCDF-4 file vbi wrote (read into memory if ``load``, else lazily: close it).
-
-    Raises
-    ------
-    ResultError
-        The file is missing, a directory, empty, truncated or damaged, or not netCDF-4; the
-        message names the file and which of these it is.
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise ResultError(path, "is a directory, not a netCDF file")
-    try:
-        size = path.stat().st_size
-        with open(path, "rb") as fh:
-            head = fh.read(8)
-    except OSError as exc:
-        raise ResultError(path, f"cannot be read ({exc.strerror or exc})") from None
-    if size == 0:
-        raise ResultError(path, "empty file (0 bytes), not a netCDF file")
-    ds = None
-    if head.startswith(_HDF5_SIGNATURE):      # the netCDF library would also read netCDF-3 files
-        try:
-            ds = xr.open_dataset(path, engine=FAST_ENGINE)
-        except Exception:  # noqa: BLE001, S110 - it says little more than "HDF error": h5py below
-            pass
-    if ds is None:
-        try:
-            ds = xr.open_dataset(path, engine=ENGINE)
-        except Exception as exc:  # noqa: BLE001 - h5py / h5netcdf raise OSError, ValueError, KeyError ...
-            raise ResultError(path, _unreadable(head, exc)) from None
-    if load:
-        with ds:
-            _load(ds, path)
-    return ds
-
-
-def _load(ds: xr.Dataset, path: Path) -> None:
-    try:
-        ds.load()
-    except Exception as exc:  # noqa: BLE001 - a damaged data block fails only when it is read
-        raise ResultError(path, f"damaged netCDF file: its data cannot be read ({_brief(exc)})") from None
-
-
-def open_result(path: str | Path, load: bool = False) -> tuple[xr.Dataset, dict]:
-    """Open a ``result.nc`` (as :func:`open_netcdf`) and check it against the result contract
-    of :mod:`vbi.results`; return the dataset and its recorded configuration.
-
-    Raises
-    ------
-    ResultError
-        As :func:`open_netcdf`, or the file is not a vbi result: no recorded ``config`` JSON
-        object, none of vbi's variables, or one of them with other dimensions than the
-        contract's or not numeric.
-    """
-    path = Path(path)
-    ds = open_netcdf(path)
-    try:
-        cfg = _check_contract(ds, path)
-        if load:
-            _load(ds, path)
-    except BaseException:
-        ds.close()
-        raise
-    if load:
-        ds.close()   # in memory now: the file handle is not needed
-    return ds, cfg
-
-
-def _unreadable(head: bytes, exc: Exception) -> str:
-    text = str(exc)
-    if head.startswith(b"CDF"):
-        return "a netCDF-3 file; vbi results are netCDF-4 (HDF5) files"
-    m = re.search(r"truncated file: eof = (\d+).*stored_eof = (\d+)", text)
-    if m:
-        return (f"truncated netCDF file ({m.group(1)} of its {m.group(2)} bytes; an interrupted copy "
-                "or write?)")
-    if not head.startswith(_HDF5_SIGNATURE):
-        return "not a netCDF file (no netCDF-4/HDF5 signature)"
-    return f"damaged netCDF file ({_brief(exc)})"
-
-
-def _brief(exc: Exception) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
-def _check_contract(ds: xr.Dataset, path: Path) -> dict:
-    ours = [n for n in ds.variables if n in VARIABLES]
-    text = ds.attrs.get("config")
-    if text is None:
-        if not ours:
-            names = ", ".join(map(str, list(ds.variables)[:8])) or "no variables"
-            raise ResultError(path, "not a vbi result: no recorded configuration (attribute 'config') and "
-                                    f"none of vbi's result variables (it holds: {names})")
-        raise ResultError(path, "no recorded configuration (attribute 'config'): not written by vbi-run "
-                                "or vbi.simulate")
-    try:
-        cfg = json.loads(text)
-    except (TypeError, ValueError):
-        cfg = None
-    if not isinstance(cfg, dict):
-        raise ResultError(path, "its attribute 'config' is not a JSON object (the recorded configuration "
-                                "of a vbi result)")
-    if not ours:
-        raise ResultError(path, "not a vbi result: none of vbi's result variables "
-                                "(peak_midspan_displacement, daf, ...) is in it")
-    for name in ours:
-        dims = VARIABLES[name][0]
-        var = ds[name]
-        if var.dims != dims:
-            raise ResultError(path, f"variable {name!r} has dimensions {var.dims}; in a vbi result it has {dims}")
-        if var.dtype.kind not in "biuf":
-            raise ResultError(path, f"variable {name!r} is of type {var.dtype}, not numeric")
-    return cfg
 
 
 @dataclass
@@ -276,14 +159,14 @@ def collect_runs(path: str | Path, histories: bool = False,
 
     n = len(runs)
     out = xr.Dataset(coords={"run": ("run", np.arange(n), {"long_name": "run index", "units": "1"})})
-    for name in _ordered_union(r.scalars for r in runs):
+    for name in ordered_union(r.scalars for r in runs):
         values = [r.scalars.get(name, np.nan) for r in runs]
         out[name] = xr.Variable(("run",), _array(values), first_attrs.get(name, {}))
 
     if histories:
         _add_histories(out, runs, history_dt, first_attrs)
 
-    labels = _labels(runs)
+    labels = label_runs(runs)
     notes = [f"{r.job_dir.relative_to(root).as_posix()}: {note}" for r, note in zip(runs, labels.notes) if note]
     if notes:
         # a later run in a job directory, even a failed one, rewrites .hydra/ and keeps the result
@@ -328,16 +211,6 @@ def _check_multirun(root: Path, files: list[Path]) -> None:
                      "the sweep directory of a vbi-run multirun (multirun/<date>/<time>)")
 
 
-def collected_by_vbi(path: Path) -> bool:
-    """Whether ``path`` is a netCDF file that vbi-collect wrote (and may therefore replace)."""
-    try:
-        ds = open_netcdf(path)
-    except ResultError:
-        return False
-    with ds:
-        return ds.attrs.get("title") == COLLECTED_TITLE
-
-
 def _listing(head: str, items: list[str]) -> str:
     shown = [f"  {item}" for item in items[:_MAX_LISTED]]
     if len(items) > _MAX_LISTED:
@@ -365,7 +238,7 @@ def _read_run(result: Path, histories: bool) -> _Run:
                 run.histories = {k: np.asarray(v.values) for k, v in ds.data_vars.items()
                                  if v.dims == ("time",)}
         except Exception as exc:  # noqa: BLE001 - a damaged data block fails only when it is read
-            raise ResultError(result, f"damaged netCDF file: its data cannot be read ({_brief(exc)})") from None
+            raise damaged(result, exc) from None
         run.attrs = {k: dict(ds[k].attrs) for k in ("time", *run.scalars, *run.histories)
                      if k in ds.variables}
     if run.time is not None and (run.time.ndim != 1 or not np.all(np.isfinite(run.time))
@@ -400,13 +273,6 @@ def _order(run: _Run, root: Path) -> tuple:
     return (sweep, run.num if run.num is not None else math.inf, run.job_dir.name)
 
 
-def _ordered_union(keys_per_run) -> list[str]:
-    seen: dict[str, None] = {}
-    for keys in keys_per_run:
-        seen.update(dict.fromkeys(keys))
-    return list(seen)
-
-
 def _array(values: Sequence[Any]) -> np.ndarray:
     """One value per run as an array; NaN fill (a float) makes a numeric variable float."""
     try:
@@ -432,7 +298,7 @@ def _add_histories(out: xr.Dataset, runs: list[_Run], history_dt: float | None,
     grid = np.arange(n_t) * dt
     out.coords["time"] = ("time", grid, {**attrs.get("time", {"units": "s", "long_name": "time"}),
                                          "comment": "common grid of the collected runs"})
-    for name in _ordered_union(r.histories for r in runs):
+    for name in ordered_union(r.histories for r in runs):
         data = np.full((len(runs), n_t), np.nan)
         for i, r in enumerate(runs):
             if name in r.histories:
@@ -440,191 +306,6 @@ def _add_histories(out: xr.Dataset, runs: list[_Run], history_dt: float | None,
                 data[i] = resample(r.time, r.histories[name].astype(float), grid)
         out[name] = xr.Variable(("run", "time"), data, attrs.get(name, {}))
     out.attrs["history_dt"] = dt
-
-
-@dataclass(frozen=True)
-class _Claim:
-    """One task override of ``.hydra/overrides.yaml``, parsed."""
-
-    override: str      # as written
-    key: str
-    value: Any         # Python value (numbers as float); _DELETED for ``~key``
-    text: str          # the value as written
-    package: bool      # ``group@package=...``: its place in the config is not the key
-
-
-_DELETED = "<deleted>"
-
-
-@dataclass
-class _Labels:
-    values: dict[str, np.ndarray]   # override key -> one label per run
-    overrides: list[str]            # per run
-    notes: list[str]                # per run; "" where .hydra/ agrees with the result
-
-
-def _labels(runs: list[_Run]) -> _Labels:
-    """One label per run and override key, from each run's recorded config where it holds the
-    key (the overrides where it does not, e.g. a result written by another program)."""
-    claims = [{c.key: c for c in map(_parse_override, r.overrides or [])} for r in runs]
-    keys = _ordered_union(claims)
-    # keys set on their own inside a group (solver.dt next to solver=embs) are not the preset's
-    inside: dict[str, set[str]] = {}
-    for key in keys:
-        head, _, rest = key.partition(".")
-        if rest:
-            inside.setdefault(head, set()).add(re.split(r"[.\[]", rest)[0])
-    values: dict[str, list] = {k: [] for k in keys}
-    overrides, notes = [], []
-    for run, claimed in zip(runs, claims):
-        wrong, rebuilt = [], []
-        for key in keys:
-            claim = claimed.get(key)
-            truth = _recorded(run.config, key, claim, inside.get(key, set()))
-            if truth is _MISSING:
-                values[key].append(_MISSING if claim is None else _claim_label(claim))
-                continue
-            if claim is not None and _same(claim.value, truth):
-                values[key].append(_claim_label(claim))
-                continue
-            values[key].append(truth if _is_number(truth) else _format(truth))
-            setting = f"~{key}" if truth is _DELETED else f"{key}={_format(truth)}"
-            rebuilt.append((key, setting))
-            if claim is not None:
-                wrong.append(f"{claim.override} in .hydra/overrides.yaml, {setting} in {RESULT_NAME}")
-        if run.overrides is None:
-            text = " ".join(setting for _, setting in rebuilt)
-            why = "unreadable" if (run.job_dir / ".hydra" / "overrides.yaml").is_file() else "no"
-            note = f"{why} .hydra/overrides.yaml, labelled {text}" if rebuilt else ""
-        else:
-            fixed = dict(rebuilt) if wrong else {}
-            text = " ".join(fixed.get(c.key, c.override) for c in map(_parse_override, run.overrides))
-            note = "; ".join(wrong)
-        overrides.append(text)
-        notes.append(note)
-    return _Labels({k: _label_array(v) for k, v in values.items()}, overrides, notes)
-
-
-def _claim_label(claim: _Claim) -> float | str:
-    return claim.value if _is_number(claim.value) else claim.text
-
-
-def _label_array(values: list) -> np.ndarray:
-    if all(_is_number(v) or v is _MISSING for v in values):
-        return np.array([np.nan if v is _MISSING else v for v in values], dtype=float)
-    # one non-numeric value (e.g. modes=auto next to modes=5) makes the whole key text
-    return np.array(["" if v is _MISSING else _text(v) for v in values])
-
-
-def _recorded(cfg: dict, key: str, claim: _Claim | None, inside: set[str]) -> Any:
-    """The value of an override key in a run's recorded config: a number, text, list ... or,
-    for a preset group (``solver=embs``), the preset the recorded group is; _MISSING where the
-    config cannot tell (key absent, a package override, a preset vbi does not ship)."""
-    if claim is not None and claim.package:
-        return _MISSING
-    node: Any = cfg
-    for part in re.findall(r"[^.\[\]]+|\[\d+\]", key):
-        if part.startswith("["):
-            i = int(part[1:-1])
-            found = isinstance(node, list) and i < len(node)
-            node = node[i] if found else None
-        else:
-            found = isinstance(node, dict) and part in node
-            node = node[part] if found else None
-        if not found:
-            return _DELETED if claim is not None and claim.value is _DELETED else _MISSING
-    if isinstance(node, dict):
-        chosen = claim.value if claim is not None and isinstance(claim.value, str) else None
-        return _preset_of(key, node, chosen, inside) if "." not in key else _MISSING
-    return node
-
-
-def _preset_of(group: str, recorded: dict, chosen: str | None, inside: set[str]) -> Any:
-    """The shipped preset of ``group`` that ``recorded`` is (keys in ``inside``, set on their
-    own, aside); the chosen one first.  "?" when the chosen preset is not it and no other is."""
-    from .config import preset
-    from .validate import ConfigError
-
-    names = _shipped_presets().get(group)
-    if not names or (chosen is not None and chosen not in names):
-        return _MISSING
-    for name in ([chosen] if chosen else []) + [n for n in names if n != chosen]:
-        try:
-            content = preset(group, name)
-        except ConfigError:
-            continue
-        if all(k in content and k in recorded and _same(content[k], recorded[k])
-               for k in (set(content) | set(recorded)) - inside):
-            return name
-    return "?" if chosen else _MISSING
-
-
-@functools.lru_cache(maxsize=1)
-def _shipped_presets() -> dict[str, list[str]]:
-    from .config import available_presets
-
-    return available_presets()
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _same(a: Any, b: Any) -> bool:
-    if _is_number(a) and _is_number(b):
-        return math.isclose(a, b, rel_tol=1e-12) or (math.isnan(a) and math.isnan(b))
-    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
-        return len(a) == len(b) and all(map(_same, a, b))
-    if isinstance(a, dict) and isinstance(b, dict):
-        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    return type(a) is type(b) and a == b
-
-
-def _format(value: Any) -> str:
-    """A config value as an override writes it."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if value is None:
-        return "null"
-    if _is_number(value):
-        return f"{value:g}" if float(f"{value:g}") == value else repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(map(_format, value)) + "]"
-    if isinstance(value, dict):
-        return json.dumps(value)
-    return str(value)
-
-
-@functools.lru_cache(maxsize=1)
-def _override_parser() -> Any:
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    return OverridesParser.create()
-
-
-@functools.lru_cache(maxsize=4096)   # a sweep repeats its fixed overrides in every job
-def _parse_override(override: str) -> _Claim:
-    """``"speed_kmh=100"`` -> key ``speed_kmh``, value 100.0; non-numeric values stay as written."""
-    text = override.split("=", 1)[1] if "=" in override else ""
-    try:
-        ov = _override_parser().parse_override(override)
-    except Exception:   # not Hydra syntax (hand-edited file): fall back to the plain split
-        key = override.split("=", 1)[0].lstrip("+~")
-        try:
-            return _Claim(override, key, float(text), text, False)
-        except ValueError:
-            return _Claim(override, key, text, text, False)
-    value = ov.value()
-    if ov.is_delete():
-        return _Claim(override, ov.key_or_group, _DELETED, _DELETED, False)
-    if _is_number(value):
-        value = float(value)
-    return _Claim(override, ov.key_or_group, value, value if isinstance(value, str) else text,
-                  ov.package is not None)
-
-
-def _text(value: float | str) -> str:
-    return f"{value:g}" if isinstance(value, float) else value
 
 
 def _table(ds: xr.Dataset) -> str:

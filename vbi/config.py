@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from functools import lru_cache
-from importlib import resources
+from functools import cache
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
@@ -56,11 +55,19 @@ def available_presets() -> dict[str, list[str]]:
     return {g: list(names) for g, names in _preset_names().items()}
 
 
-@lru_cache(maxsize=None)   # the packaged presets do not change while a process runs (as preset())
+@cache   # the presets do not change while a process runs (as preset())
 def _preset_names() -> dict[str, tuple[str, ...]]:
-    root = resources.files(CONF_PACKAGE)
-    return {g: tuple(sorted(p.name[:-5] for p in root.joinpath(g).iterdir() if p.name.endswith(".yaml")))
-            for g in PRESET_GROUPS}
+    # Hydra's search path: vbi's own presets and those of installed plug-ins (docs/plugins.md)
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    def options(loader) -> dict[str, tuple[str, ...]]:
+        return {g: tuple(sorted(loader.get_group_options(g))) for g in PRESET_GROUPS}
+
+    if GlobalHydra.instance().is_initialized():      # inside a Hydra app: its own search path
+        return options(GlobalHydra.instance().config_loader())
+    with initialize_config_module(config_module=CONF_PACKAGE, version_base="1.3"):
+        return options(GlobalHydra.instance().config_loader())
 
 
 def compose(overrides: list[str] | None = None) -> DictConfig:
@@ -74,7 +81,7 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
     return OmegaConf.create(cfg)
 
 
-@lru_cache(maxsize=None)
+@cache
 def preset(group: str, name: str) -> dict:
     """The resolved content of one preset (``preset("solver", "coupled")``), defaults included."""
     if name not in available_presets().get(group, ()):

@@ -3,16 +3,31 @@
 Every kind (vehicles, bridge types, track profiles, solvers) is a package whose modules are its
 models: ``vbi/vehicles/sprung_mass.py`` *is* the vehicle type ``sprung_mass``.  A registry
 imports a model's module only when it is asked for, so adding a model means adding one module
-(and its YAML preset) and editing nothing else.  Models defined elsewhere (a user's package, a
-test) are added with :meth:`Registry.register`.
+(and its YAML preset) and editing nothing else.  What a model must provide is its kind's protocol
+in :mod:`vbi.contracts`.  Models defined elsewhere are added with :meth:`Registry.register` (a test,
+a notebook) or published by an installed package under the ``vbi.models`` entry-point group, one
+entry per model named ``<group>.<model>`` (``vehicle.tram = my_package.tram``), loaded only when a
+configuration names it (docs/plugins.md).  vbi's own models win a name clash, with a warning.
 """
 from __future__ import annotations
 
 import importlib
 import pkgutil
+import warnings
+from functools import lru_cache
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
+from . import contracts
+from .contracts import PROTOCOLS
 from .validate import ConfigError, Node, suggest
+
+ENTRY_POINT_GROUP = "vbi.models"
+
+
+@lru_cache(maxsize=1)     # the installed distributions do not change while a process runs
+def _published() -> tuple[EntryPoint, ...]:
+    return tuple(entry_points(group=ENTRY_POINT_GROUP))
 
 
 class Registry:
@@ -23,8 +38,8 @@ class Registry:
     kind : what the models are, for messages ("vehicle type").
     group : the configuration group of the models ("vehicle").
     package : the package whose public modules are the models ("vbi.vehicles").
-    required : attributes every model must have (e.g. ``("build",)``); a model's own
-        configuration keys are its ``KEYS`` (default none).
+    required : attributes every model must have besides its protocol's (:mod:`vbi.contracts`);
+        a model's own configuration keys are its ``KEYS`` (default none).
     type_key : the key of the group that names the model (``type``; ``name`` for solvers).
     default : the model when the group does not name one.
     common : keys every model of the group accepts besides its ``KEYS``.
@@ -32,26 +47,48 @@ class Registry:
 
     def __init__(self, kind: str, group: str, package: str, required: tuple[str, ...],
                  type_key: str = "type", default: str | None = None, common: tuple[str, ...] = ("type", "name")):
-        self.kind, self.group, self.package, self.required = kind, group, package, required
+        self.protocol = PROTOCOLS.get(group)
+        own = contracts.required(self.protocol) if self.protocol is not None else ()
+        self.kind, self.group, self.package = kind, group, package
+        self.required = tuple(dict.fromkeys((*own, *required)))
         self.type_key, self.default, self.common = type_key, default, common
         self.key = f"{group}.{type_key}"
         self._extra: dict[str, Any] = {}
         self._loaded: dict[str, Any] = {}
+        self._plugin_table: tuple[tuple[EntryPoint, ...], dict[str, EntryPoint]] | None = None
 
     def _modules(self) -> list[str]:
         pkg = importlib.import_module(self.package)
         return [m.name for m in pkgutil.iter_modules(pkg.__path__) if not m.name.startswith("_")]
 
+    def _plugins(self) -> dict[str, EntryPoint]:
+        """The models installed packages publish for this kind, by name (vbi's own names excluded)."""
+        published = _published()
+        if self._plugin_table is not None and self._plugin_table[0] is published:
+            return self._plugin_table[1]
+        prefix = f"{self.group}."
+        found = {ep.name[len(prefix):]: ep for ep in published if ep.name.startswith(prefix)}
+        for name in sorted(set(self._modules()) & set(found)):       # said once per process
+            warnings.warn(f"entry point {ENTRY_POINT_GROUP}:{found[name].name} ({found[name].value}) is ignored: "
+                          f"vbi has its own {self.kind} {name!r}", stacklevel=3)
+            del found[name]
+        self._plugin_table = (published, found)
+        return found
+
     def names(self) -> list[str]:
-        """Every model name of this kind (package modules and registered models)."""
-        return sorted({*self._modules(), *self._extra})
+        """Every model name of this kind (package modules, installed plug-ins and registered models)."""
+        return sorted({*self._modules(), *self._plugins(), *self._extra})
+
+    def _checked(self, name: str, model: Any, what: str) -> Any:
+        missing = [a for a in self.required if not hasattr(model, a)]
+        if missing:
+            raise TypeError(f"{what} is not a {self.kind}: it lacks {', '.join(missing)} (the contract: "
+                            f"vbi.contracts.{getattr(self.protocol, '__name__', '')})")
+        return model
 
     def register(self, name: str, model: Any) -> Any:
         """Add a model (a module or any object with the required attributes) under ``name``."""
-        missing = [a for a in self.required if not hasattr(model, a)]
-        if missing:
-            raise TypeError(f"{self.kind} {name!r}: a model needs {', '.join(missing)}")
-        self._extra[name] = model
+        self._extra[name] = self._checked(name, model, f"{self.kind} {name!r}")
         return model
 
     def unregister(self, name: str) -> None:
@@ -68,10 +105,16 @@ class Registry:
         if not isinstance(name, str) or name not in names:
             raise ConfigError(f"{key or self.key} = {name!r}: must be one of {', '.join(names)}"
                               f"{suggest(str(name), names)}")
-        model = importlib.import_module(f"{self.package}.{name}")
-        missing = [a for a in self.required if not hasattr(model, a)]
-        if missing:
-            raise TypeError(f"{self.package}.{name} is not a {self.kind}: it lacks {', '.join(missing)}")
+        plugin = self._plugins().get(name)
+        if plugin is not None:
+            try:
+                model = plugin.load()
+            except Exception as exc:
+                raise ImportError(f"{self.key} = {name!r}: the entry point {ENTRY_POINT_GROUP}:{plugin.name} "
+                                  f"({plugin.value}) does not load: {exc}") from exc
+            model = self._checked(name, model, f"entry point {ENTRY_POINT_GROUP}:{plugin.name} ({plugin.value})")
+        else:
+            model = self._checked(name, importlib.import_module(f"{self.package}.{name}"), f"{self.package}.{name}")
         self._loaded[name] = model
         return model
 

@@ -141,6 +141,23 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "speed_parameter": ((), "1", "S_v = v / (w_b L): speed parameter"),
     "alpha": ((), "1", "alpha = v / (2 f1 L): speed parameter"),
 }
+# name -> (dim, units, long_name) of every coordinate of a run's dataset, in its order; a study's
+# store takes its history coordinates from here too (vbi.study.layout), so both read the same
+COORDINATES: dict[str, tuple[str, str, str]] = {
+    "time": ("time", "s", "time"),
+    "wheel": ("wheel", "1", "wheel (axle) index, 0 = leading"),
+    "car": ("car", "1", "car index, 0 = leading"),
+    "axle_offset": ("wheel", "m", "distance behind the leading axle"),
+    "dof": ("dof", "1", "vehicle degree of freedom"),
+    "dof_units": ("dof", "1", "unit of each vehicle DOF"),
+    "order": ("order", "1", "order k of the asymptotic expansion (frequency ratio^k)"),
+    "mode": ("mode", "1", "bridge mode number"),
+    "track": ("track", "1", "track index (bridge.eccentricity)"),
+    "track_eccentricity": ("track", "m", "lateral position of the track, positive to the right looking along the "
+                           "bridge"),
+    "edge": ("edge", "1", "deck edge, 0 = left (bridge.deck_edges[0]), 1 = right"),
+    "edge_y": ("edge", "m", "lateral position of the deck edge, positive to the right (NaN for a 2D beam)"),
+}
 SCALARS = tuple(n for n, (dims, _, _) in VARIABLES.items() if dims == ())
 HISTORIES = tuple(n for n, (dims, _, _) in VARIABLES.items() if dims[:1] == ("time",))
 _COMMENTS = {"midspan_acceleration_en": "projection of the acceleration field on the bridge modes with "
@@ -404,16 +421,29 @@ def validity_notes(system: System, h: Histories | None = None) -> list[str]:
     return notes
 
 
-def across_deck_coords(br) -> dict[str, xr.Variable]:
-    """The ``track`` and ``edge`` coordinates of a bridge and their lateral positions."""
+def coordinate_values(system: System) -> dict[str, np.ndarray]:
+    """The values of every coordinate of :data:`COORDINATES` for a run's system."""
+    br, veh = system.bridge, system.vehicle
     return {
-        "track": _var("track", np.arange(br.track_y.size), "1", "track index (bridge.eccentricity)"),
-        "track_eccentricity": _var("track", br.track_y, "m", "lateral position of the track, positive to the "
-                                   "right looking along the bridge"),
-        "edge": _var("edge", np.arange(2), "1", "deck edge, 0 = left (bridge.deck_edges[0]), 1 = right"),
-        "edge_y": _var("edge", br.edge_y, "m", "lateral position of the deck edge, positive to the right "
-                       "(NaN for a 2D beam)"),
+        "time": system.t,
+        "wheel": np.arange(veh.n_wheels),
+        "car": np.arange(len(veh.bodies)),
+        "axle_offset": veh.axle_offsets,
+        "dof": np.array(veh.dof_names, dtype=str),
+        "dof_units": np.array(veh.dof_units, dtype=str),
+        "order": np.arange(N_ORDERS),
+        "mode": np.arange(1, min(6, br.freqs.size) + 1),
+        "track": np.arange(br.track_y.size),
+        "track_eccentricity": br.track_y,
+        "edge": np.arange(2),
+        "edge_y": br.edge_y,
     }
+
+
+def coordinate(name: str, data) -> xr.Variable:
+    """An ``xarray.Variable`` for a coordinate of :data:`COORDINATES`, with its dim, units and long_name."""
+    dim, units, long_name = COORDINATES[name]
+    return _var(dim, data, units, long_name)
 
 
 def to_dataset(system: System, h: Histories, attrs: dict | None = None,
@@ -428,17 +458,8 @@ def to_dataset(system: System, h: Histories, attrs: dict | None = None,
     for name, arr in arrays.items():
         extra = {"comment": _COMMENTS[name]} if name in _COMMENTS else {}
         data[name] = variable(name, arr, **extra)
-    coords = {
-        "time": _var("time", system.t, "s", "time"),
-        "wheel": _var("wheel", np.arange(veh.n_wheels), "1", "wheel (axle) index, 0 = leading"),
-        "car": _var("car", np.arange(len(veh.bodies)), "1", "car index, 0 = leading"),
-        "axle_offset": _var("wheel", veh.axle_offsets, "m", "distance behind the leading axle"),
-        "dof": _var("dof", np.array(veh.dof_names, dtype=str), "1", "vehicle degree of freedom"),
-        "dof_units": _var("dof", np.array(veh.dof_units, dtype=str), "1", "unit of each vehicle DOF"),
-        "order": _var("order", np.arange(N_ORDERS), "1", "order k of the asymptotic expansion (frequency ratio^k)"),
-        "mode": _var("mode", np.arange(1, min(6, br.freqs.size) + 1), "1", "bridge mode number"),
-        **across_deck_coords(br),
-    }
+    values = coordinate_values(system)
+    coords = {name: coordinate(name, values[name]) for name in COORDINATES}
     return dataset(data, coords, {
         "title": "vbi vehicle-bridge interaction run",
         "sign_convention": SIGN_CONVENTION,

@@ -80,7 +80,7 @@ class Columns:
 
 
 def read_columns(path: Path, names: tuple[str, ...], all_unique: bool = False,
-                 check_row: Callable[[list[float], list[str], int, "Columns"], None] | None = None,
+                 check_row: Callable[[list[float], list[str], int, Columns], None] | None = None,
                  max_rows: int | None = None, rows_are: str = "data lines") -> Columns:
     """The columns ``names`` of the file at ``path``.
 

@@ -13,11 +13,6 @@ from pathlib import Path
 log = logging.getLogger("vbi")
 # a short run of every solver on a small bridge compiles the same kernel signatures as any run
 WARMUP_RUN = ["vehicle=rail_car_10dof", "bridge.spans=[10.0]", "speed_kmh=300", "solver.free_vibration_s=0.05"]
-# (the contact-spring loops of lagrange and coupled are separate kernels: a Hertz run compiles them;
-# a train compiles lagrange's reordering of a train's histories; a PSD track the profile's kernels)
-WARMUPS = {"lagrange": [[], ["vehicle.contact=hertz"], ["vehicle=train", "vehicle.n_cars=2"], ["track=class4"]],
-           "coupled": [[], ["vehicle.contact=hertz"]], "embs": [[]],
-           "asymptotic": [[]], "moving_load": [["vehicle=moving_force"]]}
 
 
 def is_cached(dispatcher) -> bool:
@@ -34,12 +29,15 @@ def is_cached(dispatcher) -> bool:
 
 def main() -> None:
     import vbi
+    from vbi.contracts import Solver, member
     from vbi.solvers import SOLVERS
 
     logging.getLogger("vbi").setLevel(logging.ERROR)    # this command reports compiling itself
     t_all = time.perf_counter()
-    for name, variants in WARMUPS.items():
-        kernels = getattr(SOLVERS.get(name), "KERNELS", ())
+    # every registered solver, each with the runs its own WARMUPS say compile all its kernels
+    for name in SOLVERS.names():
+        solver = SOLVERS.get(name)
+        kernels, variants = member(solver, "KERNELS", Solver), member(solver, "WARMUPS", Solver)
         state = "cached" if kernels and all(map(is_cached, kernels)) else "compiling"
         print(f"vbi.warmup: {name} solver kernels: {state} ...", end="", flush=True)
         t = time.perf_counter()

@@ -13,10 +13,11 @@ import pickle
 import threading
 import traceback
 import uuid
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator, List, Sequence
+from typing import TYPE_CHECKING, Any
 
 import distributed  # noqa: F401  (configures its loggers on import: before _quiet_distributed_logs)
 from hydra.core.singleton import Singleton
@@ -52,8 +53,8 @@ class DaskLauncherError(CompactHydraException, ConfigError):
     handle vbi's configuration errors catch it as one."""
 
 
-def launch(launcher: "DaskLauncher", job_overrides: Sequence[Sequence[str]],
-           initial_job_idx: int) -> List[JobReturn]:
+def launch(launcher: DaskLauncher, job_overrides: Sequence[Sequence[str]],
+           initial_job_idx: int) -> list[JobReturn]:
     """Compose every job's config, run the jobs on Dask, return their ``JobReturn``s in order."""
     setup_globals()
     assert launcher.config is not None
@@ -200,7 +201,7 @@ def _quiet_distributed_logs() -> Iterator[None]:
 
 
 @contextmanager
-def _client(launcher: "DaskLauncher") -> Iterator["Client"]:
+def _client(launcher: DaskLauncher) -> Iterator[Client]:
     """The client to submit to; closes only what it created itself."""
     import dask
     from dask.utils import parse_timedelta

@@ -4,8 +4,8 @@ Kept free of Dask imports: Hydra imports this module on every start-up while sca
 No ``from __future__ import annotations``: Hydra's scan executes the module before it is in
 ``sys.modules``, where ``dataclass`` cannot resolve string annotations.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence
 
 from hydra.core.config_store import ConfigStore
 from hydra.core.utils import JobReturn
@@ -33,7 +33,7 @@ class DaskLauncherConf:
     """
 
     _target_: str = "hydra_plugins.vbi_dask_launcher.dask_launcher.DaskLauncher"
-    scheduler: Optional[str] = "${oc.env:DASK_SCHEDULER_ADDRESS,null}"
+    scheduler: str | None = "${oc.env:DASK_SCHEDULER_ADDRESS,null}"
     n_workers: int = 2
     threads_per_worker: int = 1
     timeout: str = "10s"
@@ -46,15 +46,15 @@ ConfigStore.instance().store(group="hydra/launcher", name="dask", node=DaskLaunc
 class DaskLauncher(Launcher):
     """Run each multirun job as one Dask task, on a given scheduler or a local cluster."""
 
-    def __init__(self, scheduler: Optional[str] = None, n_workers: int = 2,
+    def __init__(self, scheduler: str | None = None, n_workers: int = 2,
                  threads_per_worker: int = 1, timeout: str = "10s") -> None:
         self.scheduler = scheduler or None   # an empty DASK_SCHEDULER_ADDRESS means "none"
         self.n_workers = int(n_workers)
         self.threads_per_worker = int(threads_per_worker)
         self.timeout = str(timeout)
-        self.config: Optional[DictConfig] = None
-        self.task_function: Optional[TaskFunction] = None
-        self.hydra_context: Optional[HydraContext] = None
+        self.config: DictConfig | None = None
+        self.task_function: TaskFunction | None = None
+        self.hydra_context: HydraContext | None = None
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction,
               config: DictConfig) -> None:

@@ -13,8 +13,9 @@ Hydra's own keys) is composed as before, with Hydra's message if it fails.
 No ``from __future__ import annotations``: Hydra's scan executes the module before it is in
 ``sys.modules``, where ``dataclass`` cannot resolve string annotations.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from hydra.plugins.sweeper import Sweeper
@@ -28,8 +29,8 @@ class VbiSweeperConf:
     per batch, null for all; ``params``: sweeps given in the configuration)."""
 
     _target_: str = "hydra_plugins.vbi_sweeper.vbi_sweeper.VbiSweeper"
-    max_batch_size: Optional[int] = None
-    params: Optional[Dict[str, str]] = field(default=None)
+    max_batch_size: int | None = None
+    params: dict[str, str] | None = field(default=None)
 
 
 ConfigStore.instance().store(group="hydra/sweeper", name="vbi", node=VbiSweeperConf, provider="vbi_sweeper")
@@ -42,7 +43,7 @@ class VbiSweeper(Sweeper):
     executes its core plugins' modules again, so a subclass could hold an outdated base class.
     """
 
-    def __init__(self, max_batch_size: Optional[int] = None, params: Optional[Dict[str, str]] = None) -> None:
+    def __init__(self, max_batch_size: int | None = None, params: dict[str, str] | None = None) -> None:
         from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
         self.basic = BasicSweeper(max_batch_size=max_batch_size, params=params)
@@ -52,7 +53,7 @@ class VbiSweeper(Sweeper):
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
         self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
 
-    def sweep(self, arguments: List[str]) -> Any:
+    def sweep(self, arguments: list[str]) -> Any:
         return self.basic.sweep(arguments)
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
@@ -61,7 +62,7 @@ class VbiSweeper(Sweeper):
 
         basic = self.basic            # set up by Hydra: its context and the sweep's configuration
         assert basic.hydra_context is not None and basic.config is not None
-        composed: Dict[tuple, Any] = {}     # shape -> the plain configuration of a composed job
+        composed: dict[tuple, Any] = {}     # shape -> the plain configuration of a composed job
         self.compositions = 0
         for overrides in batch:
             split = plain_values(list(overrides))

@@ -7,7 +7,7 @@ header, the array headers of ``.npy`` and ``.npz``); the memory of reading and r
 Lanczos vectors of the eigen-solution) is estimated from it against the run's memory budget
 before anything is read: a header that declares 2e9 x 2e9 is refused in milliseconds.
 
-Entries.  Besides being finite and symmetric (:mod:`vbi.bridge.imported`), every entry is bounded
+Entries.  Besides being finite and symmetric (:mod:`vbi.bridge._matrix_files`), every entry is bounded
 (:data:`MAX_STIFFNESS_ENTRY`, :data:`MAX_MASS_ENTRY`: far beyond any element of a bridge, penalty
 constraints and large added masses included); ``M`` has no negative diagonal entry and ``K`` no
 diagonal entry <= 0 (each named, with the DOF).
@@ -158,7 +158,7 @@ def check_deck_spans(deck, w2: np.ndarray, phi: np.ndarray) -> None:
     modes ``phi`` (n_dofs, k), mass-normalised, with eigenvalues ``w2`` [rad^2/s^2]; ``deck`` is
     the :class:`~vbi.bridge.imported.DeckLine` (the caller adds the key and the file)."""
     w = deck.dofs[::2] if deck.rotations else deck.dofs
-    on = w >= 0                           # some: read_deck refuses a deck restrained everywhere
+    on = w >= 0                           # some: read_deck_table refuses a deck restrained everywhere
     # a uniform unit load along the deck: each node's tributary length
     x = deck.node_x
     trib = np.diff(np.concatenate([[x[0]], (x[1:] + x[:-1]) / 2, [x[-1]]]))

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
@@ -35,18 +34,20 @@ import scipy.linalg as sla
 from .. import discretisation
 from ..bounds import SECTION_BOUNDS
 from ..validate import ConfigError, Node, check_number
-from . import BridgeModel, damping_of, element_rows, en1990_cutoff
-from ._mesh_checks import check_mesh, check_spans, is_mechanism
-from .beam import (
-    NodeLine,
-    damped,
-    en_filtered_rows,
-    mesh_keys,
-    mode_count,
-    reduction,
-    shape_at,
+from ._beam_pipeline import (
+    BeamType,
+    Reduction,
+    assemble,
+    eigen_modes,
+    is_rigid,
+    mesh_and_damping,
+    span_nodes,
+    spans_of,
     supports_of,
 )
+from ._hermite import NodeLine, shape_at
+from ._mesh_checks import check_mesh
+from ._model import BridgeModel
 from .beam import element_matrices as beam_element_matrices
 
 DOFS_PER_NODE = 6
@@ -187,14 +188,10 @@ class Beam3D(NodeLine):
         n_el = self.node_x.size - 1
         for name in ("EA", "GJ", "EI", "EIz", "m", "m_theta"):
             setattr(self, name, np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (n_el,)).copy())
-        n = DOFS_PER_NODE * self.node_x.size
-        self.K = np.zeros((n, n))
-        self.M = np.zeros((n, n))
-        for e, h in enumerate(np.diff(self.node_x)):
-            k, m = element_matrices(h, self.EA[e], self.GJ[e], self.EI[e], self.EIz[e], self.m[e], self.m_theta[e])
-            d = slice(DOFS_PER_NODE * e, DOFS_PER_NODE * e + 12)
-            self.K[d, d] += k
-            self.M[d, d] += m
+        element = lambda e, h: element_matrices(h, self.EA[e], self.GJ[e], self.EI[e], self.EIz[e], self.m[e],  # noqa: E731
+                                                self.m_theta[e])
+        self.K, self.M = assemble(self.node_x, DOFS_PER_NODE, element)
+        n = self.M.shape[0]
         fixed = []
         axial_held = False
         for node in sorted(self.supports):
@@ -221,11 +218,8 @@ class Beam3D(NodeLine):
             f = np.intersect1d(self.free, np.concatenate([node + d for d in dof_set]))
             if f.size == 0:
                 continue
-            nf = f.size if n_modes is None else min(n_modes, f.size)
-            w2, v = sla.eigh(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)], subset_by_index=[0, nf - 1])
-            phi = np.zeros((self.M.shape[0], nf))
-            phi[f] = v
-            freqs.append(np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi))
+            f_field, phi = eigen_modes(self.K, self.M, f, n_modes)
+            freqs.append(f_field)
             shapes.append(phi)
         freqs, phi = np.concatenate(freqs), np.concatenate(shapes, axis=1)
         order = np.argsort(freqs, kind="stable")[:n_modes]
@@ -248,17 +242,13 @@ def build_beam3d(spans: list[float], EA, GJ, EI, EIz, m, m_theta, elements_per_s
     """A multi-span 3D beam with supports at every span end; every property is a scalar or one
     value per span, ``supports`` one type or ``len(spans) + 1`` of them."""
     n_sp = len(spans)
-    per_span = lambda v: list(np.broadcast_to(np.asarray(v, dtype=float), (n_sp,)))  # noqa: E731
+    per_span = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (n_sp,))  # noqa: E731
     n_el = [int(n) for n in np.broadcast_to(np.asarray(elements_per_span), (n_sp,))]
     sup = [supports] * (n_sp + 1) if isinstance(supports, str) else list(supports)
-    xs, sup_nodes = [0.0], {0: sup[0]}
-    props = {k: [] for k in ("EA", "GJ", "EI", "EIz", "m", "m_theta")}
-    for s, (L, ne) in enumerate(zip(spans, n_el)):
-        xs.extend(xs[-1] + L * np.arange(1, ne + 1) / ne)
-        sup_nodes[len(xs) - 1] = sup[s + 1]
-        for k, v in zip(props, (EA, GJ, EI, EIz, m, m_theta)):
-            props[k] += [per_span(v)[s]] * ne
-    return Beam3D(np.array(xs), **{k: np.array(v) for k, v in props.items()}, supports=sup_nodes)
+    node_x, span, ends = span_nodes(spans, n_el)
+    props = {k: per_span(v)[span] for k, v in zip(("EA", "GJ", "EI", "EIz", "m", "m_theta"),
+                                                  (EA, GJ, EI, EIz, m, m_theta))}
+    return Beam3D(node_x, **props, supports=dict(zip(ends, sup)))
 
 
 def make_bridge_model(beam: Beam3D, n_modes: int | None, x_out: float, eccentricity: tuple[float, ...],
@@ -266,24 +256,17 @@ def make_bridge_model(beam: Beam3D, n_modes: int | None, x_out: float, eccentric
                       damping_model: str = "rayleigh") -> BridgeModel:
     """Reduce a 3D beam to generalised coordinates (its deck modes, or its free deck DOFs for
     ``n_modes=None``) with the wheels on track ``loaded_track`` and outputs at ``x_out`` [m]."""
-    freqs, phi = beam.modes()
-    f_cut = en1990_cutoff(freqs)
-    T, M, K, modal = reduction(beam.M, beam.K, beam.deck_free, freqs, phi, n_modes)
+    r = Reduction(beam, beam.deck_free, n_modes)
     tracks = [TrackLine(beam.node_x, e) for e in eccentricity]
-    deck = tracks[loaded_track]
-    B = np.ascontiguousarray(element_rows(deck, T))
     track_rows = np.array([t.interpolation_vector(x_out) for t in tracks])
     edge_rows = np.array([TrackLine(beam.node_x, y).interpolation_vector(x_out) for y in deck_edges])
-    en = lambda rows: en_filtered_rows(rows, beam.M, T, freqs, phi, f_cut)  # noqa: E731
-    undamped = BridgeModel(
-        beam=deck, T=T, M=M, C=np.zeros_like(M), K=K, B=B, freqs=freqs, phi=phi, rayleigh=(0.0, 0.0),
-        damping_ratio=0.0, modal=modal, x_out=x_out, w_out=track_rows[loaded_track] @ T,
-        w_out_en=en(track_rows[loaded_track]), f_cut_en=f_cut,
+    loaded = track_rows[loaded_track]
+    undamped = r.model(
         # Maxwell reciprocity on the loaded track: the deflection at x_out under a unit load at x
-        influence=beam.static(track_rows[loaded_track]),
+        tracks[loaded_track], x_out, loaded, beam.static(loaded),
         track_y=np.array(eccentricity, dtype=float), edge_y=np.array(deck_edges, dtype=float),
-        w_track=track_rows @ T, w_track_en=en(track_rows), w_edge=edge_rows @ T, w_edge_en=en(edge_rows),
-        twist_out=twist_vector(beam.node_x, x_out) @ T,
+        w_track=r.rows(track_rows), w_track_en=r.en_rows(track_rows), w_edge=r.rows(edge_rows),
+        w_edge_en=r.en_rows(edge_rows), twist_out=r.rows(twist_vector(beam.node_x, x_out)),
     )
     return undamped.with_damping(damping_ratio, damping_model)
 
@@ -323,10 +306,7 @@ def _numbers(node: Node, key: str, what: str, default=None) -> list[float]:
 
 def spec(node: Node) -> Beam3DSpec:
     """Check the ``bridge`` keys of a 3D deck."""
-    spans = node.get("spans")
-    if not isinstance(spans, list) or not spans:
-        raise ConfigError(f"{node.key('spans')} = {spans!r}: must be a non-empty list of span lengths > 0 [m]")
-    spans_v = node.per_span("spans", len(spans), gt=0)
+    spans_v = spans_of(node)
     n = len(spans_v)
     props = {k: node.per_span(k, n, gt=0, le=SECTION_BOUNDS[k]) for k in (
         "E", "G", "I", "Iz", "J", "A", "mass_per_length", "mass_moment_per_length")}
@@ -352,8 +332,7 @@ def spec(node: Node) -> Beam3DSpec:
                               f"{node.key('deck_edges')} = {list(edges_v)}")
     for key, what in (("support_stiffness", "vertical"), ("support_rotational_stiffness", "rotational")):
         val = node.get(key, math.inf)
-        rigid = lambda v: v == math.inf or (isinstance(v, str) and v.lower() in ("inf", ".inf"))  # noqa: E731
-        if not all(rigid(v) for v in (val if isinstance(val, list) else [val])):
+        if not all(is_rigid(v) for v in (val if isinstance(val, list) else [val])):
             raise ConfigError(f"{node.key(key)} = {val!r}: elastic ({what}) supports are not available for "
                               f"{node.key('type')} = beam3d, whose supports are rigid (pinned = fork support, "
                               "fixed = clamped); remove the key or set it to .inf")
@@ -362,23 +341,15 @@ def spec(node: Node) -> Beam3DSpec:
                           f"not available for {node.key('type')} = beam3d; give per-span properties (a list per "
                           "span) or use bridge.type = beam")
     sups = supports_of(node, n)
-    n_el, modes, xo = mesh_keys(node, sum(spans_v), MAX_ELEMENTS)
-    check_spans(node, spans_v, n_el, modes, DOFS_PER_NODE, MAX_TOTAL_ELEMENTS, DENSE_MATRICES, len(DECK_DOFS))
-    zeta, damping_model = damping_of(node, sum(spans_v) / n)
+    n_el, modes, xo, zeta, damping_model = mesh_and_damping(
+        node, spans_v, MAX_ELEMENTS, dofs_per_node=DOFS_PER_NODE, max_elements=MAX_TOTAL_ELEMENTS,
+        dense=DENSE_MATRICES, q_per_node=len(DECK_DOFS))
     p = props
     return Beam3DSpec(
         tuple(spans_v), tuple(e * a for e, a in zip(p["E"], p["A"])), tuple(g * j for g, j in zip(p["G"], p["J"])),
         tuple(e * i for e, i in zip(p["E"], p["I"])), tuple(e * i for e, i in zip(p["E"], p["Iz"])),
         tuple(p["mass_per_length"]), tuple(p["mass_moment_per_length"]), tuple(ecc), loaded, edges_v, tuple(sups),
         zeta, damping_model, n_el, modes, xo)
-
-
-def build(node: Node, f_max: float | None) -> BridgeModel:
-    """The 3D deck of ``node`` resolved up to ``f_max`` [Hz], or its coarse model (``None``)."""
-    s = spec(node)
-    if f_max is None:
-        return model(replace(s, damping_ratio=0.0, damping_model="rayleigh", n_elements=None, modes=3), 1.0)
-    return model(s, round(f_max, 6))
 
 
 def mesh(spec: Beam3DSpec, f_max: float) -> tuple[int, ...]:
@@ -395,42 +366,20 @@ def mesh(spec: Beam3DSpec, f_max: float) -> tuple[int, ...]:
     return n_el
 
 
-def model(spec: Beam3DSpec, f_max: float) -> BridgeModel:
-    """Bridge model of a spec for the highest frequency that matters, ``f_max`` [Hz] (cached
-    per process like :func:`vbi.bridge.beam.model`)."""
-    n_el = mesh(spec, f_max)
-    undamped = replace(spec, damping_ratio=0.0, damping_model="rayleigh")
-    freqs = _beam(undamped, n_el)[1]
-    reduced = _reduced(undamped, n_el, mode_count(spec.modes, freqs, f_max))
-    return damped(reduced, spec.damping_ratio, spec.damping_model)
-
-
 def _geometry(spec: Beam3DSpec) -> Beam3DSpec:
     # the FE beam does not depend on the tracks, outputs or damping: one beam serves them all
     return replace(spec, eccentricity=(0.0,), loaded_track=0, deck_edges=(0.0, 0.0), damping_ratio=0.0,
                    damping_model="rayleigh", modes="auto", output_x=None)
 
 
-@lru_cache(maxsize=32)
-def _fe(spec: Beam3DSpec, n_el: tuple[int, ...]):
-    beam = build_beam3d(list(spec.spans), list(spec.EA), list(spec.GJ), list(spec.EI), list(spec.EIz),
+def _assemble(spec: Beam3DSpec, n_el: tuple[int, ...]) -> Beam3D:
+    return build_beam3d(list(spec.spans), list(spec.EA), list(spec.GJ), list(spec.EI), list(spec.EIz),
                         list(spec.m), list(spec.m_theta), list(n_el), list(spec.supports))
-    # decided from the supports (beam.is_mechanism): pinned holds u, v, w and theta_x, fixed every
-    # DOF, so the bending, lateral, torsion and axial fields are held alike; a numerical rank
-    # would take a soft torsion field or a fine mesh (its condition grows as n^4) for a mechanism
-    if beam.free.size == 0 or is_mechanism(spec.supports):
-        raise ConfigError(f"bridge.supports = {list(spec.supports)}: the beam is a mechanism "
-                          "(not enough supports); use pinned or fixed supports")
-    return beam, beam.modes()[0]
 
 
-def _beam(spec: Beam3DSpec, n_el: tuple[int, ...]):
-    """The FE beam of a spec and mesh, and its deck frequencies."""
-    return _fe(_geometry(spec), n_el)
+def _reduce(beam: Beam3D, spec: Beam3DSpec, n_modes: int | None, x_out: float) -> BridgeModel:
+    return make_bridge_model(beam, n_modes, x_out, spec.eccentricity, spec.loaded_track, spec.deck_edges)
 
 
-@lru_cache(maxsize=64)
-def _reduced(spec: Beam3DSpec, n_el: tuple[int, ...], n_modes: int | None) -> BridgeModel:
-    x_out = spec.output_x if spec.output_x is not None else spec.spans[0] / 2
-    return make_bridge_model(_beam(spec, n_el)[0], n_modes, x_out, spec.eccentricity, spec.loaded_track,
-                             spec.deck_edges)
+TYPE = BeamType(spec, mesh, _assemble, _reduce, geometry=_geometry, fe_cache=32)
+build, model = TYPE.build, TYPE.model

@@ -89,6 +89,9 @@ def _loop(a, v, Mb, Cb, Kb, Mww, B, elem, N, start, q0, Fw):
 
 KERNELS = tuple(dict.fromkeys((_loop, fill_rows, wheel_kinematics, start_histories, varying_work)
                               + moving_load.KERNELS))
+CONTACT_LAWS = ("rigid",)
+ORDER = 2.0
+TOLERANCE = 0.1           # the truncated expansion: 6.3 % on the deck displacement of the test case
 
 
 def options(node: Node) -> dict:

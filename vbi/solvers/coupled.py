@@ -370,7 +370,7 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, start,
             z[i] = Z[k, i]
         fill_spring_rows(B, elem, N, start, k + 1, W, W1)
         converged = False
-        for it in range(50):
+        for _it in range(50):
             big = 0.0      # the residual's terms: its round-off floor (wheel rows reach ~1e12 N)
             for i in range(n):
                 s = 0.0
@@ -462,6 +462,10 @@ def _loop_spring(a, vs, Mv, Cv, K0, K0inv, fv, wdofs, Mb, Cb, B, elem, N, start,
 # check whether they are compiled or cached
 KERNELS = (_loop, _loop_spring, _put, fill_rows, wheel_state, start_histories, interface_forces, effective_matrix,
            varying_work)
+CONTACT_LAWS = ("rigid", "linear", "hertz")
+ORDER = 2.0
+TOLERANCE = 1e-6          # the interaction reference itself (lagrange agrees to 1e-5)
+WARMUPS = ((), ("vehicle.contact=hertz",))   # the contact-spring loop is a kernel of its own
 
 
 def _blocks(A: np.ndarray, n_u: int) -> tuple[np.ndarray, ...]:

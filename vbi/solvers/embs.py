@@ -141,6 +141,9 @@ def _loop(a, v, Mb, Cb, Kb, Mbinv, Mwwinv, Cww, P, B, elem, N, start, r, q0, dec
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
 KERNELS = tuple(dict.fromkeys((_loop, fill_rows, start_histories, varying_work) + moving_load.KERNELS))
+CONTACT_LAWS = ("rigid",)
+ORDER = 2.0
+TOLERANCE = 0.15          # first order in the frequency ratio: 10.4 % on the body acceleration of the test case
 
 
 def solve(system) -> Histories:

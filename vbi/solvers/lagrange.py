@@ -332,6 +332,13 @@ def _to_vehicle_order(H, order):
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
 KERNELS = (effective_matrix, _loop, _loop_spring, interface_forces, fill_rows, wheel_state, _to_vehicle_order)
+CONTACT_LAWS = ("rigid", "linear", "hertz")
+ORDER = 2.0
+TOLERANCE = 1e-3          # the equations of coupled, another partition; its drift-free constraint on the
+                          # wheel displacement differs by O(dt^2): 1.0e-4 on the 3D deck at 300 km/h
+# the contact-spring loop, a train's reordering of its histories and a PSD track's profile
+# kernels are compiled by runs of their own
+WARMUPS = ((), ("vehicle.contact=hertz",), ("vehicle=train", "vehicle.n_cars=2"), ("track=class4",))
 
 
 def solve(system) -> Histories:

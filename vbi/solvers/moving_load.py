@@ -70,6 +70,11 @@ def driven_vehicle(system, Q: np.ndarray, Qd: np.ndarray, Qdd: np.ndarray):
 # the compiled functions ``solve`` runs (inlined helpers are compiled into them), for callers that
 # check whether they are compiled or cached
 KERNELS = LINEAR_KERNELS + (wheel_kinematics, fill_rows, wheel_state, _load_history)
+CONTACT_LAWS = ("rigid",)
+ORDER = 2.0
+INTERACTION = False       # the static wheel loads move over the bridge; the vehicle does not act back
+TOLERANCE = 0.1           # no interaction: 5 % on the body acceleration of the test case
+WARMUPS = (("vehicle=moving_force",),)
 
 
 def solve(system) -> Histories:

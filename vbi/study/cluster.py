@@ -20,9 +20,10 @@ import os
 import re
 import threading
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import fields
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import TYPE_CHECKING, Any
 
 from ..allocator import worker_environ
 from ..validate import ConfigError
@@ -248,7 +249,7 @@ def probe(address: str, timeout: float, where: str) -> dict:
     return identity
 
 
-def connect(address: str, timeout: float, where: str) -> "Client":
+def connect(address: str, timeout: float, where: str) -> Client:
     """A client of the scheduler at ``address``; ConfigError (starting with ``where``) unless a Dask
     scheduler answers within ``timeout`` seconds (plus a second or two to build the client)."""
     from distributed import Client
@@ -275,7 +276,7 @@ def _check_timeout(value: Any, key: str) -> float:
 
 
 def _default_workers() -> int:
-    from .spec import StudySchema
+    from .schema import StudySchema
 
     return next(f.default for f in fields(StudySchema) if f.name == "workers")
 
@@ -338,7 +339,7 @@ def dask_client(spec: StudySpec) -> Iterator:
     # the workers import the study code while they start (about 0.5 s each), not inside their first batch
     with dask.config.set(worker_environ()):     # glibc keeps freed memory (vbi.allocator)
         cluster = LocalCluster(n_workers=spec.workers, threads_per_worker=1, processes=True,
-                               silence_logs=logging.WARNING, preload=["vbi.study.runner"],
+                               silence_logs=logging.WARNING, preload=["vbi.study.batch"],
                                **local_cluster_kwargs(host, dashboard=True))
     client = Client(cluster)
     log.info("started a LocalCluster of %d worker processes on %s (dashboard %s)", spec.workers, host,

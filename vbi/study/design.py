@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ..validate import get
+
 DESIGNS = ("grid", "sobol", "morris", "lhs")
 
 
@@ -114,11 +116,18 @@ def level_index(factor: Factor, column: np.ndarray) -> np.ndarray:
 def factor_values(factor: Factor, column: np.ndarray, base: Any = None) -> np.ndarray:
     """The values the runs use for one factor's design column.
 
-    Discrete: the level at :func:`level_index`; relative: ``base * column``; else the column.
+    Discrete: the level at :func:`level_index`; relative: ``column * base`` (``base``: the base
+    run's value of the key); else the column.
     """
     if factor.discrete:
         return level_array(factor.levels)[level_index(factor, column)]
     return column * float(base) if factor.relative else column.astype(float)
+
+
+def factor_column(factor: Factor, column: np.ndarray, base: dict) -> np.ndarray:
+    """:func:`factor_values` of a design column given the base run configuration ``base``, whose
+    value of the key a relative factor scales: the one place a scale becomes a key's value."""
+    return factor_values(factor, column, get(base, factor.key) if factor.relative else None)
 
 
 def level_array(levels: tuple) -> np.ndarray:

@@ -37,6 +37,13 @@ def stats_name(output: str) -> str:
     return f"{output}_stats"
 
 
+def statistic_text(statistic: str, realizations: int, quantile: float) -> str:
+    """Plain words for the statistic the indices use (logs, sensitivity.nc, the report)."""
+    what = {"mean": "mean", "std": f"standard deviation (ddof = {STD_DDOF})", "min": "minimum", "max": "maximum",
+            "quantile": f"{quantile:g} quantile ({QUANTILE_METHOD} interpolation)"}[statistic]
+    return f"the {what} over the {realizations} track realizations of each sample"
+
+
 def seed_keys(cfg: dict) -> list[str]:
     """Keys of every seed in a run's ``track`` node: ``track.seed`` and ``track.add[i].seed``
     (a seed given as null counts as none)."""

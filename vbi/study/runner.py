@@ -1,170 +1,48 @@
-"""Run a study on Dask: batches of samples per task, region writes, resume, progress.
+"""Run a study on Dask: the design, the store's template, the batches, resume, progress and the
+sensitivity indices.
 
 Data path: ``spec -> design matrix -> store template -> batches on Dask workers (simulate, write
-their region and its record) -> verification -> sensitivity.nc``.  A batch is one zarr chunk
-along ``sample``; a rerun of the same study on the same run dir first verifies the store
-(:func:`vbi.study.store.verify_store`), rebuilds damaged template files, makes damaged or
-unrecorded batches pending, then submits only the batches that still have pending or failed
-samples, and within intact batches recomputes only those samples.
+their region and its record, :mod:`vbi.study.batch`) -> verification -> sensitivity.nc``.  A
+batch is one zarr chunk along ``sample``; a rerun of the same study on the same run dir first
+verifies the store (:func:`vbi.study.verify.verify_store`), rebuilds damaged template files,
+makes damaged or unrecorded batches pending, then submits only the batches that still have
+pending or failed samples, and within intact batches recomputes only those samples.
 """
 from __future__ import annotations
 
 import dataclasses
 import errno
-import json
 import logging
 import math
 import os
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ..results import resample, result_arrays
-from ..rundir import exclusive, writer
+from ..rundir import exclusive
 from ..system import run_duration
-from ..validate import ConfigError, get
+from ..validate import ConfigError
+from .batch import run_batch
 from .cluster import dask_client
 from .design import sample as design_sample
-from .realizations import QUANTILE_METHOD, STATISTICS, STD_DDOF, realization_config, seed_keys, statistics, stats_name
+from .integrity import create, remove_path, remove_temporaries, repair_template, reset_batch, unique_tmp, write_region
+from .layout import DONE, FAILED, MANIFEST, STORE, factor_columns, read_region, template
+from .realizations import STATISTICS, statistic_text, stats_name
 from .sensitivity import analyze, convergence_table
-from .spec import ERROR_CHARS, StudySpec, output_meta, python_model
-from .store import (
-    DONE,
-    FAILED,
-    MANIFEST,
-    STORE,
-    VerifyReport,
-    batch_variables,
-    checked_store,
-    create,
-    factor_columns,
-    mapped_name,
-    read_region,
-    remove_path,
-    remove_temporaries,
-    repair_template,
-    reset_batch,
-    store_path,
-    template,
-    unique_tmp,
-    verify_store,
-    write_region,
-)
+from .spec import StudySpec, output_meta
+from .store import open_verified, read_verified
+from .verify import VerifyReport, verify_store
 
+# open_verified and statistic_text: vbi.report imports them from here
+__all__ = ["SENSITIVITY", "Progress", "WorkersLost", "analysed_outputs", "history_grid", "open_verified",
+           "run_batch", "run_study", "statistic_text", "write_sensitivity"]
 log = logging.getLogger("vbi.study")
 SENSITIVITY = "sensitivity.nc"
 
 
-# ------------------------------------------------------------------------ worker side
-class RealizationFailed(Exception):
-    """A realization of a sample failed; the message names it, its seeds and the cause."""
-
-
-class _Evaluator:
-    """Per-worker evaluation of samples; built once per study and worker (see :func:`_evaluator`)."""
-
-    def __init__(self, spec: StudySpec, time_grid: np.ndarray | None):
-        self.spec = spec
-        self.time = time_grid
-        self.fn = python_model(spec.model) if spec.model != "vbi" else None
-        # per-sample shape of every stored variable (as in the store's template)
-        self.shapes = {k: v[1] for k, v in batch_variables(spec, 0 if time_grid is None else time_grid.size).items()}
-
-    def __call__(self, values: dict) -> dict[str, np.ndarray]:
-        spec = self.spec
-        if self.fn is not None:
-            res = self.fn({f.name: v for f, v in values.items()})
-            return {k: np.asarray(res[k], dtype=float) for k in spec.outputs}
-        from ..simulate import run
-
-        cfg = spec.sample_config(values)
-        mapped = {mapped_name(f): np.asarray(float(get(cfg, f.key))) for f in spec.factors if f.group is not None}
-        if spec.realizations == 1:
-            system, hist = run(cfg)
-            arrays = result_arrays(system, hist, (*spec.outputs, *spec.histories))
-            out = {k: arrays[k] for k in spec.outputs} | mapped
-            for k in spec.histories:
-                out[k] = resample(system.t, arrays[k], self.time)
-            return out
-        runs = []
-        for r in range(spec.realizations):
-            rcfg = realization_config(cfg, r)
-            try:
-                system, hist = run(rcfg)
-            except Exception as exc:
-                seeds = ", ".join(f"{k} = {get(rcfg, k)}" for k in seed_keys(rcfg))
-                raise RealizationFailed(f"realization {r} ({seeds}): {type(exc).__name__}: {exc}") from exc
-            arrays = result_arrays(system, hist, (*spec.outputs, *(spec.histories if r == 0 else ())))
-            runs.append({k: arrays[k] for k in spec.outputs})
-            if r == 0:   # histories of realization 0 only: the store would grow R-fold for little
-                out = {k: resample(system.t, arrays[k], self.time) for k in spec.histories}
-        for k in spec.outputs:
-            out[k] = np.array([run_[k] for run_ in runs], dtype=float)
-            out[stats_name(k)] = statistics(out[k], spec.quantile)
-        return out | mapped
-
-
-_EVALUATORS: dict[str, _Evaluator] = {}
-
-
-def _evaluator(spec: StudySpec, time_grid: np.ndarray | None) -> _Evaluator:
-    # module state lives in the worker process: model parts (bridge modes, profiles) are cached
-    # by vbi.bridge / vbi.track per process as well, so each worker builds them once
-    ev = _EVALUATORS.get(spec.fingerprint)
-    if ev is None:
-        ev = _EVALUATORS[spec.fingerprint] = _Evaluator(spec, time_grid)
-    return ev
-
-
-def run_batch(spec: StudySpec, start: int, X: np.ndarray, time_grid: np.ndarray | None,
-              path: str | None, resume: bool) -> dict:
-    """Evaluate one batch (one chunk) and write it to the store (``path``) or return it.
-
-    Samples already done in the store are read back, not recomputed.  A failing sample is
-    recorded with its error and does not stop the batch.
-    """
-    ev = _evaluator(spec, time_grid)
-    n = X.shape[0]
-    names = list(ev.shapes)
-    cols = factor_columns(spec, X)
-    status = np.zeros(n, dtype=np.int8)
-    errors = np.full(n, "", dtype=f"<U{ERROR_CHARS}")
-    arrays: dict[str, np.ndarray] = {}
-    if resume and path is not None:
-        old = read_region(Path(path), [*names, "status", "error"], start, start + n)
-        status[:] = np.where(old["status"] == DONE, DONE, 0)
-        arrays = {k: old[k].astype(float) for k in names}
-    else:
-        arrays = {k: np.full((n, *shape), np.nan) for k, shape in ev.shapes.items()}
-    todo = np.flatnonzero(status != DONE)
-    for i in todo:
-        values = {f: cols[f.name][i] for f in spec.factors}
-        try:
-            res = ev(values)
-        except Exception as exc:  # noqa: BLE001 - a failed sample is data, not a crash
-            status[i] = FAILED
-            text = str(exc) if isinstance(exc, RealizationFailed) else f"{type(exc).__name__}: {exc}"
-            errors[i] = text[:ERROR_CHARS]
-            for k in names:
-                arrays[k][i] = np.nan
-            continue
-        for k in names:
-            arrays[k][i] = res[k]
-        status[i] = DONE
-    summary = {"start": start, "n": n, "computed": int(todo.size), "failed": int(np.sum(status == FAILED)),
-               "errors": [(int(start + i), str(errors[i])) for i in np.flatnonzero(status == FAILED)][:3]}
-    if path is not None:
-        write_region(Path(path), start, arrays, status, errors)
-    else:
-        summary.update(arrays=arrays, status=status, error=errors)
-    return summary
-
-
-# ------------------------------------------------------------------------ client side
 class Progress:
     """Samples done / total, rate and ETA: a live line on a terminal, periodic lines in the log."""
 
@@ -216,7 +94,7 @@ def run_study(spec: StudySpec, run_dir: str | Path) -> xr.Dataset | VerifyReport
     An existing store of the study is verified first: damaged template files are rebuilt,
     damaged or unrecorded batches recomputed (logged as warnings, file by file).  With
     ``spec.verify`` nothing runs: the store is verified, the result logged and the
-    :class:`~vbi.study.store.VerifyReport` returned; nothing is written, not even the run dir's
+    :class:`~vbi.study.verify.VerifyReport` returned; nothing is written, not even the run dir's
     lock.  With ``spec.restart`` the run dir's store (and ``sensitivity.nc``) is discarded first.
     The run holds the run dir's lock (:func:`vbi.rundir.exclusive`), and removes the temporaries
     that killed runs left.  The returned dataset's ``verification`` attribute is the final
@@ -288,7 +166,7 @@ def _run(spec: StudySpec, run_dir: Path, path: Path) -> xr.Dataset:
         except OSError as exc:
             raise _storage_error(exc, run_dir / SENSITIVITY, "writing the sensitivity indices", "the store is "
                                  "complete and kept; the same command computes them again") from None
-    return _open(path, report)
+    return read_verified(path, report)
 
 
 # errors of the file system rather than of vbi: the message says what was kept and how to go on
@@ -510,13 +388,6 @@ def analysed_outputs(spec: StudySpec, path: Path, n: int) -> dict[str, np.ndarra
     return {k: data[stats_name(k)][:, j] for k in spec.outputs}
 
 
-def statistic_text(statistic: str, realizations: int, quantile: float) -> str:
-    """Plain words for the statistic the indices use (logs, sensitivity.nc, the report)."""
-    what = {"mean": "mean", "std": f"standard deviation (ddof = {STD_DDOF})", "min": "minimum", "max": "maximum",
-            "quantile": f"{quantile:g} quantile ({QUANTILE_METHOD} interpolation)"}[statistic]
-    return f"the {what} over the {realizations} track realizations of each sample"
-
-
 def _index_table(sens: xr.Dataset, output: str) -> str:
     rows = [f"  {'parameter':<22s} {'S1':>8s} {'+-':>6s} {'ST':>8s} {'+-':>6s}"]
     s = sens.sel(output=output)
@@ -525,98 +396,3 @@ def _index_table(sens: xr.Dataset, output: str) -> str:
         rows.append(f"  {str(p):<22s} {float(q.S1):8.3f} {float(q.S1_conf):6.3f} {float(q.ST):8.3f} "
                     f"{float(q.ST_conf):6.3f}")
     return "\n".join(rows)
-
-
-def open_study(path: str | Path, verify: bool = True) -> xr.Dataset:
-    """Open a study store from its run dir or the ``study.zarr`` path.
-
-    The factors are coordinates on ``sample``, and every per-sample variable (factors,
-    scalar outputs, status, design matrix) is loaded: they are small, and selection
-    (``st.where(st.speed_kmh > 250, drop=True)``) and grouping (``st.daf.groupby("irregularity_class")``)
-    then work as on any in-memory dataset.  Time histories stay lazy (dask) until used.  A study
-    with ``study.realizations`` > 1 has its outputs on ``(sample, realization)``
-    (``st.daf.mean("realization")``) and their statistics as ``<output>_stats`` on
-    ``(sample, statistic)`` (``st.daf_stats.sel(statistic="max")``), loaded as well.
-
-    Parameters
-    ----------
-    verify : check the store against its integrity records first (reads every file once).
-        Samples of a damaged or unrecorded batch then read as pending, with NaN outputs and a
-        warning; ``attrs["verification"]`` is the check's first line.  Only verified bytes are
-        read: a batch written after the check, or rewritten while it is read (a run of the study
-        going on), reads as pending too, and ``attrs["verification"]`` and a warning say that
-        the store is being written (by the holder of the run dir's lock).  A store written
-        without records opens with a warning that it cannot be verified.
-
-    Raises
-    ------
-    FileNotFoundError : no store there.
-    vbi.ConfigError : not a study store, an incomplete one, or damaged template files (the
-        factor values cannot be trusted; rerunning the study rebuilds them).
-    """
-    p = store_path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"{path}: no {STORE} there")
-    return _open(p, verify_store(p) if verify else None)
-
-
-def open_verified(path: str | Path, report: VerifyReport | None) -> xr.Dataset:
-    """Open the store at ``path`` (``study.zarr``) as :func:`open_study` does, given its
-    verification ``report`` (None: unverified, read as it is)."""
-    return _open(store_path(path), report)
-
-
-def _open(p: Path, report: VerifyReport | None) -> xr.Dataset:
-    if report is not None:
-        if report.state == "legacy":
-            warnings.warn(f"{p} was written without integrity records (an older vbi): its data cannot be "
-                          "verified", UserWarning, stacklevel=3)
-        elif report.state != "checked" or report.template_bad:
-            raise ConfigError(report.summary())
-    if report is None or report.state != "checked":
-        return _read(p)
-    if report.untrusted():
-        warnings.warn(f"{report.summary()}\nthe samples of these batches read as pending", UserWarning,
-                      stacklevel=3)
-    # only what was verified is read: a batch that was not committed then, or that changed since (a run
-    # writing the store), reads as pending; the read is repeated until one saw no batch change
-    store = checked_store(p, report)
-    state = store.state
-    while True:
-        before = set(state.changed)
-        ds = _read(store)
-        if state.changed == before:
-            break
-        state.hide(state.changed_batches())
-    state.strict = True      # a history chunk read later that changed since raises, never reads as NaN
-    notes = []
-    if state.changed:
-        changed = sorted(state.changed_batches())
-        notes.append(f"{len(changed)} batches changed while read, read as pending")
-        warnings.warn(f"{p}: {len(changed)} batches changed while the store was read (a run of the study is "
-                      f"writing it): they read as pending: {', '.join(map(report.batches, changed[:10]))}",
-                      UserWarning, stacklevel=3)
-    who = writer(p.parent)
-    if who is not None:
-        notes.append(f"being written by {who}")
-        warnings.warn(f"{p} is being written by {who}: it is read as verified now, and samples of batches that "
-                      "are being written read as pending", UserWarning, stacklevel=3)
-    ds.attrs["verification"] = "; ".join([report.summary().splitlines()[0], *notes])
-    return ds
-
-
-def _read(source) -> xr.Dataset:
-    """The store at ``source`` (a path or a zarr store): factors as coordinates, the per-sample
-    variables loaded, the rest lazy."""
-    # opened without dask: the small per-sample variables are read whole, one zarr read each (through
-    # dask, one task per chunk, it takes three times as long); the rest become dask arrays on the store's chunks
-    ds = xr.open_zarr(source, consolidated=True, chunks=None)
-    factors = [f["name"] for f in json.loads(ds.attrs.get("study_config", "{}")).get("factors", [])]
-    ds = ds.set_coords([f for f in factors if f in ds.data_vars])
-    small = {"sample", "parameter", "realization", "statistic"}
-    for name in [k for k, v in ds.variables.items() if not set(v.dims) <= small and k not in ds.xindexes]:
-        ds[name] = ds[name].chunk(ds[name].encoding.get("preferred_chunks", {}))
-    for var in ds.variables.values():      # after the assignments above, which replace variables
-        if set(var.dims) <= small:
-            var.load()
-    return ds

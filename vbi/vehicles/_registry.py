@@ -1,0 +1,44 @@
+"""The vehicle types (:data:`VEHICLES`, the public modules of :mod:`vbi.vehicles`) and the vehicle of
+a run configuration (:func:`build_vehicle`)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..bounds import budget_of, memory_budget, out_of_memory
+from ..registry import Registry
+from ..validate import ConfigError, Node
+from ._checks import check_matrix_entries, check_static_loads, contact_law
+from ._vehicle import Vehicle
+
+CONTACT_KEYS = ("contact", "hertz_constant", "wheel_radius", "contact_stiffness", "contact_damping")
+# the package, not this module: its public modules are the vehicle types
+VEHICLES = Registry("vehicle type", "vehicle", __package__, ("build",), common=("type", "name", *CONTACT_KEYS))
+
+
+def build_vehicle(cfg: dict) -> Vehicle:
+    """The validated vehicle of a plain run configuration (``cfg["vehicle"]``)."""
+    node = Node(cfg.get("vehicle"), "vehicle")
+    # a train estimates its dense matrices against the run's budget (a solver key)
+    with memory_budget(budget_of(cfg)):
+        try:
+            vehicle = VEHICLES.select(node).build(node)
+        except MemoryError:
+            raise out_of_memory("building the vehicle model") from None
+        except np.linalg.LinAlgError as exc:
+            raise ConfigError(f"vehicle: its matrices cannot be solved ({exc}); check the stiffnesses and masses "
+                              "of vehicle (in N/m and kg: a value far out of range makes them singular)") from None
+    check_matrix_entries(vehicle)
+    check_static_loads(vehicle)
+    law = contact_law(node)
+    if law.rigid:
+        return vehicle
+    if vehicle.n_dofs == 0:
+        raise ConfigError(f"vehicle.contact = {law.law!r}: a moving force has no wheel to leave the rail; "
+                          "use vehicle.contact = rigid or a vehicle with wheel DOFs")
+    light = np.flatnonzero(vehicle.wheel_mass <= 0)
+    if light.size:
+        raise ConfigError(f"vehicle.contact = {law.law!r}: every wheel needs a mass > 0 on its contact spring "
+                          f"(wheel {int(light[0])} has none)")
+    return dataclasses.replace(vehicle, contact=law)
