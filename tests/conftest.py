@@ -126,3 +126,14 @@ def cli(monkeypatch, capsys):
 def pytest_report_collectionfinish(config, start_path, items):
     """The number of tests this run executes, printed even with -q."""
     return f"running {len(items)} tests"
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids):
+    """With pytest-xdist the workers collect: print the count once, from the first worker's list."""
+    config = node.config
+    if not getattr(config, "_vbi_count_printed", False):
+        config._vbi_count_printed = True
+        reporter = config.pluginmanager.get_plugin("terminalreporter")
+        reporter.ensure_newline()       # after xdist's "bringing up nodes..." line
+        reporter.write_line(f"running {len(ids)} tests")
