@@ -197,3 +197,15 @@ def test_checks_count_and_phi2():
     assert by["EN 1990 A2, direct fastening"].n_fail == 1
     assert [by[f"comfort: {k}"].n_fail for k in ("very good", "good", "acceptable")] == [3, 1, 1]
     assert by["comfort: good"].share == 0.25
+
+
+@pytest.mark.slow
+def test_an_expansion_solver_is_set_beside_its_reference(dask_cluster, tmp_path):
+    # the solver with ORDERS (asymptotic) is found from the registry, its runs paired with the
+    # reference solver's run at the same speed
+    run_study(_spec("thesis_asymptotic", "study.factors.speed_kmh.levels=[250.0]", "study.history_dt=0.005",
+                    scheduler=dask_cluster), tmp_path)
+    build_report(tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    assert "Asymptotic orders against the reference solution" in md and "speed_kmh = 250" in md
+    assert "asymptotic_orders_1" in _check_figures(tmp_path)

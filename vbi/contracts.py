@@ -85,6 +85,9 @@ class Solver(Protocol):
     KERNELS: ClassVar[tuple[Any, ...]] = ()
     #: the extra overrides of the warm-up runs that compile every kernel signature it has
     WARMUPS: ClassVar[tuple[tuple[str, ...], ...]] = ((),)
+    #: for an expansion (``asymptotic``), the orders whose histories it returns; a report sets them
+    #: beside a reference solver's run
+    ORDERS: ClassVar[tuple[int, ...]] = ()
 
     def solve(self, system: Any) -> Any: ...
 

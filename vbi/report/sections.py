@@ -228,18 +228,27 @@ def history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: li
                        ", ".join(p[0] for p in panels[k:k + 6]))
 
 
+def is_expansion(name: object) -> bool:
+    """Whether ``name`` is a registered solver that returns the orders of an expansion (its
+    ``ORDERS``, :class:`vbi.contracts.Solver`)."""
+    from ..contracts import Solver, member
+    from ..solvers import SOLVERS
+
+    return isinstance(name, str) and name in SOLVERS.names() and bool(member(SOLVERS.get(name), "ORDERS", Solver))
+
+
 def orders_section(rep: Report, ds: xr.Dataset, factors: list[str]) -> None:
-    """The asymptotic expansion against a reference solver (the thesis's Figure 3-1): every
-    sample of solver ``asymptotic`` beside the sample of another solver with the same other
+    """An expansion solver (``asymptotic``) against a reference solver (the thesis's Figure 3-1):
+    every sample of the expansion beside the sample of another solver with the same other
     factors, their orders and the truncation errors."""
-    solver = next((f for f in factors if "asymptotic" in map(str, ds[f].values)), None)
+    solver = next((f for f in factors if any(map(is_expansion, set(map(str, ds[f].values))))), None)
     if solver is None:
         return
     others = [f for f in factors if f != solver]
     key = lambda i: tuple(str(ds[f].values[i]) for f in others)  # noqa: E731
-    refs = {key(i): i for i in range(ds.sizes["sample"]) if str(ds[solver].values[i]) != "asymptotic"}
-    pairs = [(i, refs[key(i)]) for i in range(ds.sizes["sample"])
-             if str(ds[solver].values[i]) == "asymptotic" and key(i) in refs]
+    expansion = [is_expansion(str(v)) for v in ds[solver].values]
+    refs = {key(i): i for i in range(ds.sizes["sample"]) if not expansion[i]}
+    pairs = [(i, refs[key(i)]) for i in range(ds.sizes["sample"]) if expansion[i] and key(i) in refs]
     if not pairs:
         return
     rep.h("Asymptotic orders against the reference solution")
