@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import vbi
-from vbi.results import dimensionless_groups
+from vbi.groups import dimensionless_groups
 from vbi.simulate import run
 from vbi.solvers.asymptotic import orders
 from vbi.study import compose_study, load_study, run_study

@@ -3,7 +3,7 @@
 A factor ``{group: mass_ratio, key: vehicle.body_mass, range: [0.05, 0.2]}`` varies the group;
 each sample's value is realised by solving for the one dimensional ``key`` that gives it, with
 every other key at its value in that sample (the base run's, or another factor's).  The groups
-are those a run reports (:func:`vbi.results.groups`, the bridge resolved as the run resolves it),
+are those a run reports (:func:`vbi.groups.groups`, the bridge resolved as the run resolves it),
 so the run's stored group equals the factor's value to the solver's tolerance.  The store keeps
 the mapping: the solved key values (``<factor>_key_value``) and, on the factor, its group and key.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..results import groups
+from ..groups import groups
 from ..system import resolved_bridge
 from ..validate import ConfigError, get, has, put
 
