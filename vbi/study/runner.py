@@ -25,7 +25,7 @@ import xarray as xr
 from ..rundir import exclusive
 from ..system import run_duration
 from ..validate import ConfigError
-from .batch import run_batch
+from .batch import RealizationFailed, run_batch
 from .cluster import dask_client
 from .design import sample as design_sample
 from .integrity import create, remove_path, remove_temporaries, repair_template, reset_batch, unique_tmp, write_region
@@ -33,12 +33,13 @@ from .layout import DONE, FAILED, MANIFEST, STORE, factor_columns, read_region, 
 from .realizations import STATISTICS, statistic_text, stats_name
 from .sensitivity import analyze, convergence_table
 from .spec import StudySpec, output_meta
-from .store import open_verified, read_verified
+from .store import open_study, open_verified, read_verified
 from .verify import VerifyReport, verify_store
 
-# open_verified and statistic_text: vbi.report imports them from here
-__all__ = ["SENSITIVITY", "Progress", "WorkersLost", "analysed_outputs", "history_grid", "open_verified",
-           "run_batch", "run_study", "statistic_text", "write_sensitivity"]
+# open_verified and statistic_text: vbi.report imports them from here; open_study and
+# RealizationFailed were defined here before the store's reading and the batches had modules
+__all__ = ["SENSITIVITY", "Progress", "RealizationFailed", "WorkersLost", "analysed_outputs", "history_grid",
+           "open_study", "open_verified", "run_batch", "run_study", "statistic_text", "write_sensitivity"]
 log = logging.getLogger("vbi.study")
 SENSITIVITY = "sensitivity.nc"
 

@@ -25,9 +25,26 @@ from ..results import COORDINATES, HISTORIES, N_ORDERS, SCALARS, VARIABLES, coor
 from ..system import System, build_system, check_run_keys
 from ..validate import ConfigError, check_number, put
 from .design import Factor, factor_column, n_samples
-from .factors import parse_factors
+
+# study-file discovery, factor parsing and the schema, importable from here as they were before
+# they had modules of their own
+from .discovery import (  # noqa: F401
+    check_study_file,
+    compose_study,
+    file_study,
+    register_studies,
+    shipped_studies,
+    study_dirs,
+    study_file,
+    study_files,
+)
+from .factors import key_units, parse_factors, parse_key_or_error, refine_resonances  # noqa: F401
 from .realizations import DEFAULT_QUANTILE, DEFAULT_STATISTIC, STATISTICS, check_realizations, stats_name
-from .schema import (
+from .schema import (  # noqa: F401
+    FactorSchema,
+    StudyAppSchema,
+    StudySchema,
+    auto_batch_size,
     check_design,
     check_history_dt,
     check_model_permission,

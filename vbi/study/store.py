@@ -15,8 +15,43 @@ import xarray as xr
 
 from ..rundir import writer
 from ..validate import ConfigError
-from .layout import DONE, FAILED, PENDING, STORE
-from .verify import VerifyReport, checked_store, store_path, verify_store
+
+# the names of the store's layout, integrity records and verification, importable from here as
+# they were before those jobs had modules of their own
+from .integrity import (  # noqa: F401
+    FAULT_ENV,
+    RECORD_FORMAT,
+    TEMPLATE_RECORD,
+    batch_record,
+    create,
+    file_digest,
+    remove_path,
+    remove_temporaries,
+    render_template,
+    repair_template,
+    replace_atomically,
+    reset_batch,
+    unique_tmp,
+    write_region,
+)
+from .layout import (  # noqa: F401
+    DONE,
+    FAILED,
+    INTEGRITY,
+    MANIFEST,
+    PENDING,
+    STORE,
+    ZARR_FORMAT,
+    batch_variables,
+    encoding,
+    factor_columns,
+    git_commit,
+    history_coords,
+    mapped_name,
+    read_region,
+    template,
+)
+from .verify import RESTART, CheckedStore, ReadState, VerifyReport, checked_store, store_path, verify_store  # noqa: F401
 
 __all__ = ["DONE", "FAILED", "PENDING", "STORE", "VerifyReport", "open_study", "open_verified", "read_verified",
            "store_path", "verify_store"]
