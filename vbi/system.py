@@ -23,7 +23,7 @@ from .contact import ContactGeometry, geometry
 from .contact import contact_frequency as contact_law_frequency
 from .motion import Motion, check_exit
 from .newmark import coefficients
-from .solvers import SOLVERS
+from .solvers import SOLVERS, check_contact_law
 from .track import PROFILES, Profile, build_profile
 from .validate import ConfigError, Node, check_keys
 from .vehicles import VEHICLES, Vehicle, build_vehicle
@@ -120,6 +120,7 @@ def validate(cfg: DictConfig | dict) -> RunParts:
     elif getattr(parts.profile, "smoothness", math.inf) == 0:
         raise ConfigError("track: the profile has a step, which a wheel in rigid contact cannot follow (it would "
                           "need an infinite force); use vehicle.contact = hertz or linear, or a ramp")
+    check_contact_law(solver, parts.solver, parts.vehicle.contact.law)
     if hasattr(solver, "check"):
         solver.check(parts)
     return parts

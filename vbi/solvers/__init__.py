@@ -1,6 +1,7 @@
 """Interaction solvers: one module per solver (``solver.name``), found by name (:data:`SOLVERS`).
-A solver module defines ``solve(system) -> Histories`` and may define ``KEYS`` (extra
-``solver.*`` keys) and ``check(system)`` (raise :class:`vbi.ConfigError` for a model it cannot
+A solver module meets :class:`vbi.contracts.Solver`: ``solve(system) -> Histories``, the contact
+laws it declares (any other is refused before any time step), and optionally ``KEYS`` (extra
+``solver.*`` keys) and ``check(parts)`` (raise :class:`vbi.ConfigError` for a model it cannot
 solve, before any time step).
 
 - ``coupled``: wheels eliminated through the rigid-contact constraint; the time-varying coupled
@@ -15,10 +16,10 @@ solve, before any time step).
 """
 from __future__ import annotations
 
-from ._contact_checks import check_converged, contact_tolerance, rigid_only
+from ._contact_checks import check_contact_law, check_converged, contact_tolerance
 from ._histories import Histories
 from ._matrix_pattern import is_diagonal, nonzero_pattern
 from ._registry import SOLVERS, solve
 
-__all__ = ["SOLVERS", "Histories", "check_converged", "contact_tolerance", "is_diagonal", "nonzero_pattern",
-           "rigid_only", "solve"]
+__all__ = ["SOLVERS", "Histories", "check_contact_law", "check_converged", "contact_tolerance", "is_diagonal",
+           "nonzero_pattern", "solve"]

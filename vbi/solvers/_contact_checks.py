@@ -1,5 +1,5 @@
 """The contact checks the solvers share: the tolerance of the contact-force iterations, their
-convergence, and the refusal of a contact law a solver cannot model."""
+convergence, and the refusal of a contact law a solver does not declare."""
 from __future__ import annotations
 
 import numpy as np
@@ -17,12 +17,17 @@ def check_converged(system, fail: int) -> None:
                                  "solver.dt or add contact damping (vehicle.contact_damping)")
 
 
-def rigid_only(parts, name: str) -> None:
-    """Refuse a contact law other than rigid for a solver that assumes the wheels follow the deck."""
-    law = parts.vehicle.contact.law
-    if law != "rigid":
-        from ..validate import ConfigError
+def check_contact_law(solver, name: str, law: str) -> None:
+    """Refuse a contact law the solver does not declare in its ``CONTACT_LAWS``
+    (:class:`vbi.contracts.Solver`), naming the solvers that do."""
+    from ..contracts import contact_laws
+    from ..validate import ConfigError
+    from ._registry import SOLVERS
 
-        raise ConfigError(f"solver.name = {name!r} supports only vehicle.contact = rigid (got {law!r}): its wheels "
-                          "follow the deck by construction; use solver=coupled or solver=lagrange for a wheel that "
-                          "can leave the rail")
+    laws = contact_laws(solver)
+    if law in laws:
+        return
+    others = [n for n in SOLVERS.names() if law in contact_laws(SOLVERS.get(n))]
+    why = ": its wheels follow the deck by construction" if laws == ("rigid",) else ""
+    raise ConfigError(f"solver.name = {name!r} supports only vehicle.contact = {' or '.join(laws)} (got {law!r})"
+                      f"{why}; use {' or '.join(f'solver={n}' for n in others)} for a wheel that can leave the rail")

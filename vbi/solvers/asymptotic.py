@@ -43,7 +43,7 @@ from ..newmark import (
     varying_work,
 )
 from ..validate import ConfigError, Node
-from . import Histories, moving_load, rigid_only
+from . import Histories, moving_load
 from .moving_load import driven_vehicle
 
 KEYS = ("order",)
@@ -139,7 +139,6 @@ def solve(system) -> Histories:
 
 def check(parts) -> None:
     """Rigid contact (the wheels follow the deck) and a constant speed (the operator's v)."""
-    rigid_only(parts, "asymptotic")
     if parts.acceleration:
         raise ConfigError(f"solver.name = 'asymptotic' assumes a constant speed (acceleration = "
                           f"{parts.acceleration:g} m/s²); use solver=coupled, lagrange or moving_load")

@@ -34,7 +34,7 @@ from ..newmark import (
     varying_work,
 )
 from ..validate import ConfigError
-from . import Histories, is_diagonal, moving_load, rigid_only
+from . import Histories, is_diagonal, moving_load
 from .moving_load import driven_vehicle
 
 
@@ -167,7 +167,6 @@ def check(parts) -> None:
     """EMBS needs a wheel mass on every contact DOF (its contact mass is ``Mww^-1 + ...``) and
     rigid contact (its terms come from eliminating the wheels through the constraint)."""
     veh = parts.vehicle
-    rigid_only(parts, "embs")
     if parts.acceleration:
         raise ConfigError(f"solver.name = 'embs' assumes a constant speed (acceleration = {parts.acceleration:g} "
                           "m/s²); use solver=coupled, lagrange or moving_load")

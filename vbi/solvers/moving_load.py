@@ -10,7 +10,7 @@ from numba import njit
 
 from ..contact import fill_rows, wheel_kinematics, wheel_state
 from ..newmark import LINEAR_KERNELS, integrate_linear
-from . import Histories, rigid_only
+from . import Histories
 
 
 def load_history(system, loads: np.ndarray) -> np.ndarray:
@@ -90,7 +90,3 @@ def solve(system) -> Histories:
     U, Udd, LAM, GAP = driven_vehicle(system, Q, Qd, Qdd)
     return Histories(Q, Qdd, U, Udd, LAM, GAP)
 
-
-def check(parts) -> None:
-    """The moving loads are the static wheel loads on a rigid contact."""
-    rigid_only(parts, "moving_load")
