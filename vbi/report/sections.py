@@ -228,25 +228,26 @@ def history_section(rep: Report, ds: xr.Dataset, factors: list[str], outputs: li
                        ", ".join(p[0] for p in panels[k:k + 6]))
 
 
-def is_expansion(name: object) -> bool:
-    """Whether ``name`` is a registered solver that returns the orders of an expansion (its
-    ``ORDERS``, :class:`vbi.contracts.Solver`)."""
+def expansion_solvers() -> set[str]:
+    """The registered solvers that return the orders of an expansion (their ``ORDERS``,
+    :class:`vbi.contracts.Solver`)."""
     from ..contracts import Solver, member
     from ..solvers import SOLVERS
 
-    return isinstance(name, str) and name in SOLVERS.names() and bool(member(SOLVERS.get(name), "ORDERS", Solver))
+    return {n for n in SOLVERS.names() if member(SOLVERS.get(n), "ORDERS", Solver)}
 
 
 def orders_section(rep: Report, ds: xr.Dataset, factors: list[str]) -> None:
     """An expansion solver (``asymptotic``) against a reference solver (the thesis's Figure 3-1):
     every sample of the expansion beside the sample of another solver with the same other
     factors, their orders and the truncation errors."""
-    solver = next((f for f in factors if any(map(is_expansion, set(map(str, ds[f].values))))), None)
+    expansions = expansion_solvers()
+    solver = next((f for f in factors if expansions & set(map(str, ds[f].values))), None)
     if solver is None:
         return
     others = [f for f in factors if f != solver]
     key = lambda i: tuple(str(ds[f].values[i]) for f in others)  # noqa: E731
-    expansion = [is_expansion(str(v)) for v in ds[solver].values]
+    expansion = [str(v) in expansions for v in ds[solver].values]
     refs = {key(i): i for i in range(ds.sizes["sample"]) if not expansion[i]}
     pairs = [(i, refs[key(i)]) for i in range(ds.sizes["sample"]) if expansion[i] and key(i) in refs]
     if not pairs:
