@@ -79,6 +79,15 @@ class Columns:
     has_header: bool = False
 
 
+def check_increasing_x(row: list[float], texts: list[str], n: int, so_far: Columns, rule: str) -> None:
+    """Refuse a line whose ``x`` (the first column) is not above the previous line's; ``rule`` says
+    what the file must do instead."""
+    xs = so_far.values["x"]
+    if xs and row[0] <= xs[-1]:
+        what = "repeats" if row[0] == xs[-1] else "is below"
+        raise ConfigError(f"line {n}: x = {texts[0]} {what} x = {xs[-1]!r} of line {so_far.lines[-1]}; {rule}")
+
+
 def read_columns(path: Path, names: tuple[str, ...], all_unique: bool = False,
                  check_row: Callable[[list[float], list[str], int, Columns], None] | None = None,
                  max_rows: int | None = None, rows_are: str = "data lines") -> Columns:

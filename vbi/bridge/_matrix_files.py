@@ -13,7 +13,7 @@ import numpy as np
 import scipy.io
 import scipy.sparse as sp
 
-from ..tables import Columns, read_columns
+from ..tables import Columns, check_increasing_x, read_columns
 from ..validate import ConfigError
 from ._imported_checks import check_deck_length
 
@@ -183,11 +183,7 @@ def read_deck_table(path: Path, n_dofs: int) -> tuple[np.ndarray, np.ndarray, bo
     names = ("x", "w_dof", "theta_dof") if rotations else ("x", "w_dof")
 
     def check(row: list[float], texts: list[str], n: int, so_far: Columns) -> None:
-        xs = so_far.values["x"]
-        if xs and row[0] <= xs[-1]:
-            what = "repeats" if row[0] == xs[-1] else "is below"
-            raise ConfigError(f"line {n}: x = {texts[0]} {what} x = {xs[-1]!r} of line {so_far.lines[-1]}; the deck "
-                              "nodes must be listed once each, in increasing x")
+        check_increasing_x(row, texts, n, so_far, "the deck nodes must be listed once each, in increasing x")
         for name, v, t in zip(names[1:], row[1:], texts[1:]):
             if not float(v).is_integer() or not -1 <= v < n_dofs:
                 raise ConfigError(f"line {n}: {name} = {t} is not a DOF of the matrices (an integer from 0 to "

@@ -48,7 +48,7 @@ from scipy import signal
 from scipy.interpolate import CubicSpline
 
 from ..bounds import MAX_PROFILE, MAX_TRACK_X
-from ..tables import Columns, data_file, read_columns
+from ..tables import Columns, check_increasing_x, data_file, read_columns
 from ..validate import ConfigError, Node
 from . import Profile, path_message, readonly
 
@@ -131,11 +131,7 @@ def _read(path: str, mtime_ns: int, size: int, unit: str = "m") -> tuple[np.ndar
     r_max = MAX_PROFILE / UNITS[unit]
 
     def increasing(row: list[float], texts: list[str], n: int, so_far: Columns) -> None:
-        xs = so_far.values["x"]
-        if xs and row[0] <= xs[-1]:
-            what = "repeats" if row[0] == xs[-1] else "is below"
-            raise ConfigError(f"line {n}: x = {texts[0]} {what} x = {xs[-1]!r} of line {so_far.lines[-1]}; x must "
-                              "increase strictly")
+        check_increasing_x(row, texts, n, so_far, "x must increase strictly")
         if not abs(row[0]) <= MAX_TRACK_X:
             raise ConfigError(f"line {n}: x = {texts[0]}: must be within +-{MAX_TRACK_X:g} m of the bridge entrance")
         if not abs(row[1]) <= r_max:
